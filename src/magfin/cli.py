@@ -1,0 +1,288 @@
+"""The ``magfin`` command line: parse, call the API, print JSON or a table, or write files.
+
+Every error a user can cause (a bad design file, a bad value, an impossible request) ends as one
+line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+from magfin.design import Design, load_design, paper_design
+from magfin.equilibria import analyse, symmetric_summary
+from magfin.errors import MagfinError
+from magfin.model import Model, critical_ratio
+from magfin.simulate import simulate
+
+F = Callable[..., Any]
+
+
+def _clean(obj: Any) -> Any:
+    """Replace non-finite floats by None so that the JSON is strict."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def emit_json(obj: dict[str, Any]) -> None:
+    """Print one strict JSON object on stdout."""
+    click.echo(json.dumps(_clean(obj), allow_nan=False))
+
+
+def model_options(f: F) -> F:
+    """The design file and the SI overrides of the model constants shared by analysis commands."""
+    opts = [
+        click.option("--design", "design_file", type=click.Path(dir_okay=False, path_type=Path),
+                     default=None, help="Design TOML file (default: the paper's design)."),
+        click.option("--k", type=float, default=None, help="Stiffness per unit mass K/m (s^-2)."),
+        click.option("--c", type=float, default=None,
+                     help="Magnet constant per unit mass C/m of both magnets (N m^4 kg^-1)."),
+        click.option("--c1", type=float, default=None, help="c of the magnet at x1 (left)."),
+        click.option("--c2", type=float, default=None, help="c of the magnet at x2 (right)."),
+        click.option("--x0", type=float, default=None, help="Magnets at -x0 and +x0 (m)."),
+        click.option("--x1", type=float, default=None, help="Position of the left magnet (m)."),
+        click.option("--x2", type=float, default=None, help="Position of the right magnet (m)."),
+        click.option("--alpha", type=float, default=None, help="Force-law exponent (> 1)."),
+        click.option("--gamma", type=float, default=None, help="Damping per unit mass (s^-1)."),
+        click.option("--damping-ratio", type=float, default=None,
+                     help="Damping ratio Q, gamma = 2 Q sqrt(k)."),
+        click.option("--bias", type=float, default=None,
+                     help="Constant solenoid term b = c_s I (N m^4 kg^-1); > 0 pushes to +x."),
+    ]
+    for o in reversed(opts):
+        f = o(f)
+    return f
+
+
+def resolve(design_file: Path | None = None, **over: float | None) -> tuple[Design, Model]:
+    """The design (file or paper) and its model with the command-line overrides applied."""
+    design = paper_design() if design_file is None else load_design(design_file)
+    model = design.model()
+    if over.get("gamma") is not None and over.get("damping_ratio") is not None:
+        raise MagfinError("--gamma/--damping-ratio", [over["gamma"], over["damping_ratio"]],
+                          "one of --gamma or --damping-ratio, not both")
+    if over.get("x0") is not None and (over.get("x1") is not None or over.get("x2") is not None):
+        raise MagfinError("--x0", over["x0"], "--x0 or --x1/--x2, not both")
+    if over.get("c") is not None and (over.get("c1") is not None or over.get("c2") is not None):
+        raise MagfinError("--c", over["c"], "--c or --c1/--c2, not both")
+    c = list(model.c)
+    pos = list(model.positions)
+    li, ri = model.left_index, model.right_index
+    if over.get("c") is not None:
+        c[li] = c[ri] = _finite("--c", over["c"])
+    if over.get("c1") is not None:
+        c[li] = _finite("--c1", over["c1"])
+    if over.get("c2") is not None:
+        c[ri] = _finite("--c2", over["c2"])
+    if over.get("x0") is not None:
+        x0 = _finite("--x0", over["x0"])
+        if x0 <= 0:
+            raise MagfinError("--x0", x0, "a distance > 0 (m)")
+        pos[li], pos[ri] = -x0, x0
+    if over.get("x1") is not None:
+        pos[li] = _finite("--x1", over["x1"])
+        if pos[li] >= 0:
+            raise MagfinError("--x1", pos[li], "a position < 0 (m), left of the fin")
+    if over.get("x2") is not None:
+        pos[ri] = _finite("--x2", over["x2"])
+        if pos[ri] <= 0:
+            raise MagfinError("--x2", pos[ri], "a position > 0 (m), right of the fin")
+    changes: dict[str, Any] = {"c": tuple(c), "positions": tuple(pos)}
+    for name in ("k", "alpha", "bias"):
+        if over.get(name) is not None:
+            changes[name] = _finite(f"--{name}", over[name])
+    if over.get("gamma") is not None:
+        changes["gamma"] = _nonneg("--gamma", over["gamma"])
+    if over.get("damping_ratio") is not None:
+        q = _nonneg("--damping-ratio", over["damping_ratio"])
+        k = changes.get("k", model.k)
+        if k > 0:
+            changes["gamma"] = 2 * q * math.sqrt(k)
+    for name in ("k",):
+        if name in changes and changes[name] <= 0:
+            raise MagfinError(f"--{name}", changes[name], "a finite number > 0 (s^-2)")
+    if "alpha" in changes and changes["alpha"] <= 1:
+        raise MagfinError("--alpha", changes["alpha"], "a finite number > 1")
+    return design, model.replace(**changes)
+
+
+def _finite(name: str, v: float | None) -> float:
+    if v is None or not math.isfinite(v):
+        raise MagfinError(name, v, "a finite number")
+    return float(v)
+
+
+def _nonneg(name: str, v: float | None) -> float:
+    x = _finite(name, v)
+    if x < 0:
+        raise MagfinError(name, x, "a finite number >= 0 (no negative damping)")
+    return x
+
+
+def with_model(f: F) -> F:
+    """Decorator: replace the model options by ``design`` and ``model`` keyword arguments."""
+    keys = ("design_file", "k", "c", "c1", "c2", "x0", "x1", "x2", "alpha", "gamma",
+            "damping_ratio", "bias")
+
+    @functools.wraps(f)
+    def wrapper(**kw: Any) -> Any:
+        over = {k: kw.pop(k) for k in keys}
+        design, model = resolve(**over)
+        return f(design=design, model=model, **kw)
+
+    return model_options(wrapper)
+
+
+def print_table(title: str, rows: list[tuple[str, str]]) -> None:
+    """A two-column table on stdout."""
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title=title, show_header=True)
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    for a, b in rows:
+        t.add_row(a, b)
+    Console().print(t)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="magfin")
+def cli() -> None:
+    """magfin: design magneto-mechanical fin actuators (SI units inside; mm and Hz in tables)."""
+
+
+def params_dict(design: Design, model: Model) -> dict[str, Any]:
+    """Derived constants of a design and model, as ``magfin params --json`` prints them."""
+    m = design.mass
+    gamma = model.gamma
+    lo, hi = model.domain
+    sym = symmetric_summary(model)
+    return {
+        "name": design.name,
+        "C": [ci * m for ci in model.c], "K": model.k * m, "mass": m,
+        "c": list(model.c), "x": list(model.positions), "alpha": model.alpha,
+        "k": model.k, "gamma": gamma, "damping_ratio": gamma / (2 * math.sqrt(model.k)),
+        "bias": model.bias,
+        "c_over_k": [ci / model.k for ci in model.c],
+        "critical_c_over_k": (critical_ratio(hi, model.alpha) if lo == -hi else None),
+        "det_origin": None if sym is None else sym["det_origin"],
+        "contact_distance": design.contact,
+    }
+
+
+@cli.command()
+@with_model
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def params(design: Design, model: Model, as_json: bool) -> None:
+    """Derived model constants of the design (Table 1 of the paper)."""
+    d = params_dict(design, model)
+    if as_json:
+        emit_json(d)
+        return
+    rows = [("C (N m^4)", ", ".join(f"{v:.4g}" for v in d["C"])), ("K (N/m)", f"{d['K']:.4g}"),
+            ("mass (g)", f"{1e3 * d['mass']:.4g}"),
+            ("c = C/m (N m^4/kg)", ", ".join(f"{v:.4g}" for v in d["c"])),
+            ("magnets x (mm)", ", ".join(f"{1e3 * v:.4g}" for v in d["x"])),
+            ("alpha", f"{d['alpha']:g}"), ("k = K/m (s^-2)", f"{d['k']:.4g}"),
+            ("gamma (s^-1)", f"{d['gamma']:.4g}"), ("damping ratio Q", f"{d['damping_ratio']:.4g}"),
+            ("bias (N m^4/kg)", f"{d['bias']:.4g}")]
+    if d["critical_c_over_k"] is not None:
+        rows.append(("critical c/k (m^5)", f"{d['critical_c_over_k']:.4g}"))
+        rows.append(("c/k (m^5)", ", ".join(f"{v:.4g}" for v in d["c_over_k"])))
+    print_table(f"magfin params: {design.name}", rows)
+
+
+@cli.command()
+@with_model
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def equilibria(design: Design, model: Model, as_json: bool) -> None:
+    """Fixed points, their stability, the energy barrier and the largest bounded amplitude."""
+    an = analyse(model)
+    if as_json:
+        emit_json(an.to_dict())
+        return
+    rows = []
+    for p in an.points:
+        ev = ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in p.eigenvalues)
+        rows.append((f"x = {1e3 * p.x:.6g} mm", f"{p.kind}; Det {p.det:.4g} s^-2; eig {ev}"))
+    if an.center is None:
+        rows.append(("center", "none: the design has no bounded oscillation"))
+    else:
+        if an.barrier is not None:
+            rows.append(("energy barrier (J/kg)", f"{an.barrier:.4g}"))
+        if an.max_amplitude is not None:
+            rows.append(("largest bounded amplitude (mm)", f"{1e3 * an.max_amplitude:.4g}"))
+    print_table(f"magfin equilibria: {design.name}", rows)
+
+
+@cli.command("simulate")
+@with_model
+@click.option("--initial-position", "x0", type=float, required=True, help="x(0) (m).")
+@click.option("--initial-velocity", "v0", type=float, default=0.0, show_default=True,
+              help="v(0) (m/s).")
+@click.option("--t-end", type=float, required=True, help="Duration (s), > 0.")
+@click.option("--samples", type=click.IntRange(min=2), default=None,
+              help="Number of output samples (default: 200 per period, at least 2001).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("--csv", "csv_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write t, x, v, energy as CSV to this file.")
+def simulate_cmd(design: Design, model: Model, x0: float, v0: float, t_end: float,
+                 samples: int | None, as_json: bool, csv_file: Path | None) -> None:
+    """Integrate the fin's motion from an initial state (contact and escape reported)."""
+    tr = simulate(model, x0, v0, t_end, n_samples=samples, contact_distance=design.contact)
+    if csv_file is not None:
+        import numpy as np
+
+        tmp = csv_file.with_name(csv_file.name + ".part")
+        np.savetxt(tmp, np.column_stack([tr.t, tr.x, tr.v, tr.energy]), delimiter=",",
+                   header="t_s,x_m,v_m_per_s,energy_J_per_kg", comments="")
+        tmp.replace(csv_file)
+    if as_json:
+        emit_json(tr.to_dict())
+        return
+    if csv_file is None or tr.event is not None:
+        ev = tr.event
+        rows = [("samples", str(len(tr.t))), ("t end (s)", f"{tr.t[-1]:.6g}"),
+                ("x range (mm)", f"{1e3 * tr.x.min():.4g} .. {1e3 * tr.x.max():.4g}"),
+                ("energy drift (rel.)",
+                 f"{abs(tr.energy[-1] - tr.energy[0]) / max(abs(tr.energy[0]), 1e-300):.3g}"),
+                ("event", "none" if ev is None else
+                 f"{ev.kind} at t = {ev.t:.6g} s, x = {1e3 * ev.x:.6g} mm")]
+        print_table("magfin simulate", rows)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: run the CLI, turning every user error into one line and exit status 2."""
+    try:
+        cli.main(args=argv, prog_name="magfin", standalone_mode=False)
+    except MagfinError as exc:
+        click.echo(f"magfin: error: {exc}", err=True)
+        sys.exit(2)
+    except click.exceptions.Abort:
+        click.echo("magfin: aborted", err=True)
+        sys.exit(130)
+    except click.UsageError as exc:
+        msg = exc.format_message().replace("\n", " ")
+        where = exc.ctx.command_path if exc.ctx else "magfin"
+        click.echo(f"magfin: error: {msg} (see '{where} --help')", err=True)
+        sys.exit(2)
+    except click.ClickException as exc:
+        click.echo(f"magfin: error: {exc.format_message()}", err=True)
+        sys.exit(2)
+    except OSError as exc:
+        click.echo(f"magfin: error: {exc}", err=True)
+        sys.exit(2)
+    sys.exit(0)

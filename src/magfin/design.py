@@ -1,0 +1,499 @@
+"""A design: the actuator's physical parts, and the model constants they give.
+
+SI units throughout. A design is a frozen, validated object; :meth:`Design.model` turns it into the
+per-unit-mass constants of :class:`magfin.model.Model`. Designs load from and save to TOML; the
+schema is documented in ``docs/design-schema.md`` and the paper's design ships as
+``examples/paper.toml`` (and is :func:`paper_design`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from scipy.constants import mu_0
+
+from magfin.errors import MagfinError, check_finite
+from magfin.model import Model
+
+
+def magnet_constant(remanence: float, radius: float, length: float,
+                    remanence_fin: float | None = None, radius_fin: float | None = None,
+                    length_fin: float | None = None) -> float:
+    """Dipole force constant C (N m^4) of two coaxial cylinders, paper eq. (Magconstant).
+
+    ``C = 3 mu0/(2 pi) (Br/mu0 pi R^2 l)(Br_f/mu0 pi R_f^2 l_f)``: the product of the two magnetic
+    moments (A m^2); with equal magnets it is the paper's ``3 mu0/(2 pi) (Br/mu0)^2 (pi R^2 l)^2``.
+
+    Parameters
+    ----------
+    remanence, radius, length
+        Remanence (T), radius (m) and length along the magnetisation (m) of the fixed magnet.
+    remanence_fin, radius_fin, length_fin
+        The same for the fin magnet; default: equal to the fixed magnet.
+    """
+    rf = remanence if remanence_fin is None else remanence_fin
+    af = radius if radius_fin is None else radius_fin
+    lf = length if length_fin is None else length_fin
+    m1 = remanence / mu_0 * math.pi * radius**2 * length
+    m2 = rf / mu_0 * math.pi * af**2 * lf
+    return 3 * mu_0 / (2 * math.pi) * m1 * m2
+
+
+def beam_stiffness(youngs_modulus: float, length: float, width: float, thickness: float,
+                   magnet_position: float) -> float:
+    """Stiffness K (N/m) of a beam simply supported at two points, at the fin magnet.
+
+    Paper eq. (stiffness): ``K = E J 3L / (y^2 (L - y)^2)`` with ``J = w t^3/12``.
+
+    Parameters
+    ----------
+    youngs_modulus
+        E (Pa).
+    length
+        Distance L between the supports (m).
+    width, thickness
+        Cross-section w and t (m).
+    magnet_position
+        Distance y of the fin magnet from the first support (m), 0 < y < L.
+    """
+    j = width * thickness**3 / 12
+    y = magnet_position
+    return youngs_modulus * j * 3 * length / (y**2 * (length - y) ** 2)
+
+
+def _num(table: dict[str, Any], key: str, where: str, **kw: Any) -> float:
+    return check_finite(f"{where}{key}", table[key], **kw)
+
+
+@dataclass(frozen=True)
+class CylinderMagnet:
+    """A cylindrical permanent magnet magnetised along its axis (the motion axis).
+
+    Parameters
+    ----------
+    remanence
+        Br (T), > 0.
+    radius
+        R (m), > 0.
+    length
+        Length along the magnetisation (m), > 0.
+    """
+
+    remanence: float = 1.2
+    radius: float = 1.5e-3
+    length: float = 3e-3
+
+    def __post_init__(self) -> None:
+        for name, unit in (("remanence", "T"), ("radius", "m"), ("length", "m")):
+            object.__setattr__(self, name, check_finite(f"fin_magnet.{name}",
+                                                        getattr(self, name), positive=True,
+                                                        unit=unit))
+
+    @property
+    def moment(self) -> float:
+        """Magnetic moment Br/mu0 * pi R^2 l (A m^2)."""
+        return self.remanence / mu_0 * math.pi * self.radius**2 * self.length
+
+
+@dataclass(frozen=True)
+class FixedMagnet:
+    """A fixed magnet on the motion axis.
+
+    Give either its geometry (``remanence``, ``radius``, ``length``), or its force constant ``C``
+    (N m^4), or ``c`` = C/m (N m^4 kg^-1). Positive constants attract the fin magnet.
+
+    Parameters
+    ----------
+    position
+        x_i (m) from the fin's rest position; nonzero.
+    remanence, radius, length
+        Geometry (T, m, m). Set ``polarity = -1`` for a repelling magnet of that geometry.
+    C
+        Force constant (N m^4), instead of the geometry.
+    c
+        Force constant per unit moving mass (N m^4 kg^-1), instead of the geometry.
+    polarity
+        +1 (attracting, default) or -1 (repelling); multiplies the constant from the geometry.
+    """
+
+    position: float
+    remanence: float | None = None
+    radius: float | None = None
+    length: float | None = None
+    C: float | None = None
+    c: float | None = None
+    polarity: int = 1
+
+    def __post_init__(self) -> None:
+        where = "magnets."
+        object.__setattr__(self, "position", check_finite(f"{where}position", self.position,
+                                                          unit="m"))
+        if self.position == 0:
+            raise MagfinError(f"{where}position", 0.0, "a nonzero position (m): 0 is the fin")
+        geo = [self.remanence, self.radius, self.length]
+        given = sum(v is not None for v in (self.C, self.c)) + (any(g is not None for g in geo))
+        if given != 1:
+            raise MagfinError(f"{where}C", self.C,
+                              "exactly one of: the geometry (remanence, radius, length), C, or c")
+        if any(g is not None for g in geo):
+            if any(g is None for g in geo):
+                raise MagfinError(f"{where}remanence/radius/length", geo,
+                                  "all three of remanence (T), radius (m), length (m)")
+            for name, unit in (("remanence", "T"), ("radius", "m"), ("length", "m")):
+                object.__setattr__(self, name, check_finite(f"{where}{name}", getattr(self, name),
+                                                            positive=True, unit=unit))
+        if self.C is not None:
+            object.__setattr__(self, "C", check_finite(f"{where}C", self.C, unit="N m^4"))
+        if self.c is not None:
+            object.__setattr__(self, "c", check_finite(f"{where}c", self.c, unit="N m^4 kg^-1"))
+        if self.polarity not in (1, -1) or isinstance(self.polarity, bool):
+            raise MagfinError(f"{where}polarity", self.polarity, "+1 (attract) or -1 (repel)")
+
+    def constant(self, fin_magnet: CylinderMagnet, mass: float) -> float:
+        """Force constant C_i (N m^4) on the given fin magnet."""
+        if self.c is not None:
+            return self.c * mass
+        if self.C is not None:
+            return self.C
+        assert self.remanence is not None and self.radius is not None and self.length is not None
+        return self.polarity * magnet_constant(self.remanence, self.radius, self.length,
+                                               fin_magnet.remanence, fin_magnet.radius,
+                                               fin_magnet.length)
+
+
+@dataclass(frozen=True)
+class Beam:
+    """The fin: a beam simply supported at two points, or its stiffness directly.
+
+    Parameters
+    ----------
+    youngs_modulus
+        E (Pa).
+    length
+        L, the distance between the supports (m).
+    width, thickness
+        w, t (m); J = w t^3/12.
+    magnet_position
+        y, the fin magnet's distance from the first support (m); default L/2.
+    stiffness
+        K (N/m) given directly, instead of the beam.
+    """
+
+    youngs_modulus: float | None = 0.2e9
+    length: float | None = 0.03
+    width: float | None = 0.01
+    thickness: float | None = 0.5e-3
+    magnet_position: float | None = None
+    stiffness: float | None = None
+
+    def __post_init__(self) -> None:
+        w = "fin."
+        if self.stiffness is not None:
+            object.__setattr__(self, "stiffness", check_finite(f"{w}stiffness", self.stiffness,
+                                                               positive=True, unit="N/m"))
+            for name in ("youngs_modulus", "length", "width", "thickness", "magnet_position"):
+                object.__setattr__(self, name, None)
+            return
+        for name, unit in (("youngs_modulus", "Pa"), ("length", "m"), ("width", "m"),
+                           ("thickness", "m")):
+            v = getattr(self, name)
+            if v is None:
+                raise MagfinError(f"{w}{name}", v, f"a finite number > 0 ({unit}), or "
+                                  "fin.stiffness")
+            object.__setattr__(self, name, check_finite(f"{w}{name}", v, positive=True, unit=unit))
+        assert self.length is not None
+        y = self.length / 2 if self.magnet_position is None else self.magnet_position
+        y = check_finite(f"{w}magnet_position", y, positive=True, unit="m")
+        if not 0 < y < self.length:
+            raise MagfinError(f"{w}magnet_position", y,
+                              f"a position strictly between the supports, 0 < y < {self.length} m")
+        object.__setattr__(self, "magnet_position", y)
+
+    @property
+    def K(self) -> float:
+        """Stiffness at the fin magnet (N/m)."""
+        if self.stiffness is not None:
+            return self.stiffness
+        assert (self.youngs_modulus is not None and self.length is not None and self.width
+                is not None and self.thickness is not None and self.magnet_position is not None)
+        return beam_stiffness(self.youngs_modulus, self.length, self.width, self.thickness,
+                              self.magnet_position)
+
+
+@dataclass(frozen=True)
+class Coil:
+    """The solenoid pair wound around the two fixed magnets next to the fin (anti-parallel).
+
+    The paper gives no coil geometry; these defaults are magfin's choice, reported as assumptions.
+
+    Parameters
+    ----------
+    radius
+        Mean winding radius (m); the coil's area is pi radius^2. Default 5 mm, a coil wound
+        closely on a 3 mm-diameter magnet with a few millimetres of winding depth.
+    current_limit
+        Largest current the driver supplies (A); default 20 mA (paper).
+    wire_diameter
+        Copper wire diameter (m), bare; default 0.1 mm (AWG 38).
+    resistivity
+        Wire resistivity (Ohm m); default copper at 20 C, 1.68e-8.
+    turns
+        Turns per coil, when the coil is given; None means: size it from the current limit.
+    """
+
+    radius: float = 5e-3
+    current_limit: float = 0.02
+    wire_diameter: float = 1e-4
+    resistivity: float = 1.68e-8
+    turns: float | None = None
+
+    def __post_init__(self) -> None:
+        for name, unit in (("radius", "m"), ("current_limit", "A"), ("wire_diameter", "m"),
+                           ("resistivity", "Ohm m")):
+            object.__setattr__(self, name, check_finite(f"coil.{name}", getattr(self, name),
+                                                        positive=True, unit=unit))
+        if self.turns is not None:
+            object.__setattr__(self, "turns", check_finite("coil.turns", self.turns,
+                                                           positive=True))
+
+    @property
+    def area(self) -> float:
+        """Area of one turn, pi radius^2 (m^2)."""
+        return math.pi * self.radius**2
+
+
+@dataclass(frozen=True)
+class Design:
+    """A magneto-mechanical fin actuator from its physical parts (SI units).
+
+    Parameters
+    ----------
+    magnets
+        The fixed magnets; at least one on each side of the fin's rest position.
+    fin
+        The beam (or its stiffness).
+    mass
+        Effective moving mass m (kg), > 0 (paper: 84.3 g, 300x fin plus magnet, for added mass).
+    fin_magnet
+        The magnet on the fin (T, m, m); enters the magnet constants given by geometry and the
+        solenoid force.
+    damping_ratio
+        Q with gamma = 2 Q sqrt(k) (paper); give this or ``gamma``.
+    gamma
+        Damping per unit mass Gamma/m (s^-1), instead of ``damping_ratio``.
+    alpha
+        Exponent of the force law (4 for coaxial cylinders), > 1.
+    bias
+        Constant solenoid term b = c_s I (N m^alpha kg^-1), positive pushes towards +x.
+    coil
+        The solenoid pair.
+    contact_distance
+        Center-to-center distance (m) at which the fin magnet touches a fixed magnet; simulations
+        stop there. Default: half the sum of the magnets' lengths where the geometry is known,
+        else 3 mm.
+    name
+        A label for reports.
+    """
+
+    magnets: tuple[FixedMagnet, ...]
+    fin: Beam = field(default_factory=Beam)
+    mass: float = 0.0843
+    fin_magnet: CylinderMagnet = field(default_factory=CylinderMagnet)
+    damping_ratio: float | None = None
+    gamma: float | None = None
+    alpha: float = 4.0
+    bias: float = 0.0
+    coil: Coil = field(default_factory=Coil)
+    contact_distance: float | None = None
+    name: str = "design"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", check_finite("mass", self.mass, positive=True,
+                                                      unit="kg"))
+        object.__setattr__(self, "magnets", tuple(self.magnets))
+        if self.damping_ratio is not None and self.gamma is not None:
+            raise MagfinError("damping", {"damping_ratio": self.damping_ratio,
+                                          "gamma": self.gamma},
+                              "one of damping_ratio or gamma, not both")
+        if self.damping_ratio is not None:
+            object.__setattr__(self, "damping_ratio", check_finite(
+                "damping_ratio", self.damping_ratio, nonnegative=True))
+        if self.gamma is not None:
+            object.__setattr__(self, "gamma", check_finite("gamma", self.gamma, nonnegative=True,
+                                                           unit="s^-1"))
+        if self.contact_distance is not None:
+            object.__setattr__(self, "contact_distance", check_finite(
+                "contact_distance", self.contact_distance, positive=True, unit="m"))
+        self.model()  # validates magnets on both sides, alpha, k
+        lo, hi = self.model().domain
+        d = self.contact
+        if d >= min(-lo, hi):
+            raise MagfinError("magnets.position", [lo, hi],
+                              f"magnets farther than the contact distance {d} m from the fin's "
+                              "rest position (the fin would sit inside a magnet)")
+
+    @property
+    def K(self) -> float:
+        """Stiffness of the fin at its magnet (N/m)."""
+        return self.fin.K
+
+    @property
+    def C(self) -> tuple[float, ...]:
+        """Force constant of each fixed magnet on the fin magnet (N m^4)."""
+        return tuple(m.constant(self.fin_magnet, self.mass) for m in self.magnets)
+
+    @property
+    def contact(self) -> float:
+        """Contact distance in use (m)."""
+        if self.contact_distance is not None:
+            return self.contact_distance
+        lengths = [m.length for m in self.magnets if m.length is not None]
+        if lengths:
+            return (min(lengths) + self.fin_magnet.length) / 2
+        return 3e-3
+
+    @property
+    def k(self) -> float:
+        """K/m (s^-2)."""
+        return self.K / self.mass
+
+    @property
+    def damping(self) -> tuple[float, float]:
+        """(gamma in s^-1, damping ratio Q) with gamma = 2 Q sqrt(k)."""
+        if self.gamma is not None:
+            return self.gamma, self.gamma / (2 * math.sqrt(self.k))
+        q = 0.0 if self.damping_ratio is None else self.damping_ratio
+        return 2 * q * math.sqrt(self.k), q
+
+    def model(self) -> Model:
+        """Per-unit-mass model constants of this design."""
+        return Model(k=self.k, c=tuple(C / self.mass for C in self.C),
+                     positions=tuple(m.position for m in self.magnets), alpha=self.alpha,
+                     gamma=self.damping[0], bias=self.bias)
+
+    def replace(self, **changes: Any) -> Design:
+        """A copy with fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+PAPER_DESIGN_FILE = Path(__file__).parent / "data" / "paper.toml"
+
+
+def paper_design(damping_ratio: float = 0.0) -> Design:
+    """The paper's design (Table 1), from the packaged ``paper.toml``.
+
+    NdFeB cylinders Br = 1.2 T, R = 1.5 mm, l = 3 mm at +-10 mm; LDPE fin E = 0.2 GPa, L = 30 mm,
+    10 mm x 0.5 mm, magnet at L/2; m = 84.3 g; damping ratio ``damping_ratio``.
+    """
+    return load_design(PAPER_DESIGN_FILE).replace(damping_ratio=damping_ratio)
+
+
+_TOP = {"name", "mass", "alpha", "bias", "contact_distance", "damping", "fin", "fin_magnet",
+        "magnets", "coil"}
+_SECTIONS: dict[str, set[str]] = {
+    "damping": {"damping_ratio", "gamma"},
+    "fin": {"youngs_modulus", "length", "width", "thickness", "magnet_position", "stiffness"},
+    "fin_magnet": {"remanence", "radius", "length"},
+    "magnets": {"position", "remanence", "radius", "length", "C", "c", "polarity"},
+    "coil": {"radius", "current_limit", "wire_diameter", "resistivity", "turns"},
+}
+
+
+def _check_keys(table: dict[str, Any], allowed: set[str], where: str) -> None:
+    for key in table:
+        if key not in allowed:
+            raise MagfinError(f"{where}{key}", table[key],
+                              f"one of the known keys of [{where.rstrip('.') or 'top level'}]: "
+                              + ", ".join(sorted(allowed)))
+
+
+def _table(data: dict[str, Any], key: str) -> dict[str, Any]:
+    t = data.get(key, {})
+    if not isinstance(t, dict):
+        raise MagfinError(key, t, f"a [{key}] table")
+    _check_keys(t, _SECTIONS[key], f"{key}.")
+    return t
+
+
+def design_from_dict(data: dict[str, Any]) -> Design:
+    """Build a design from the TOML schema's nested dictionary (see ``docs/design-schema.md``)."""
+    _check_keys(data, _TOP, "")
+    mags = data.get("magnets")
+    if not isinstance(mags, list) or not all(isinstance(m, dict) for m in mags) or len(mags) < 2:
+        raise MagfinError("magnets", mags, "at least two [[magnets]] tables")
+    for m in mags:
+        _check_keys(m, _SECTIONS["magnets"], "magnets.")
+    try:
+        magnets = tuple(FixedMagnet(**m) for m in mags)
+        damping = _table(data, "damping")
+        fin = _table(data, "fin")
+        fm = _table(data, "fin_magnet")
+        coil = _table(data, "coil")
+        beam = Beam(**fin)
+        name = data.get("name", "design")
+        if not isinstance(name, str):
+            raise MagfinError("name", name, "a string")
+        return Design(magnets=magnets, fin=beam, mass=data.get("mass", 0.0843),
+                      fin_magnet=CylinderMagnet(**fm), damping_ratio=damping.get("damping_ratio"),
+                      gamma=damping.get("gamma"), alpha=data.get("alpha", 4.0),
+                      bias=data.get("bias", 0.0), coil=Coil(**coil),
+                      contact_distance=data.get("contact_distance"), name=name)
+    except TypeError as exc:  # a wrongly typed value that dataclasses could not take
+        raise MagfinError("design", str(exc), "values of the documented types") from None
+
+
+def load_design(path: str | Path) -> Design:
+    """Load a design from a TOML file.
+
+    Raises
+    ------
+    MagfinError
+        For a missing or unreadable file, malformed TOML, unknown keys or invalid values.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MagfinError("--design", str(p), "an existing TOML design file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MagfinError("--design", str(p), f"a readable UTF-8 TOML file ({exc})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise MagfinError("--design", str(p), f"valid TOML ({exc})") from None
+    data.setdefault("name", p.stem)
+    return design_from_dict(data)
+
+
+def design_to_toml(design: Design) -> str:
+    """The design as TOML text in the documented schema (loads back to an equal design)."""
+    lines = [f'name = "{design.name}"', f"mass = {design.mass!r}", f"alpha = {design.alpha!r}",
+             f"bias = {design.bias!r}"]
+    if design.contact_distance is not None:
+        lines.append(f"contact_distance = {design.contact_distance!r}")
+    lines.append("\n[damping]")
+    if design.gamma is not None:
+        lines.append(f"gamma = {design.gamma!r}")
+    else:
+        lines.append(f"damping_ratio = {design.damping[1]!r}")
+
+    def section(title: str, obj: Any, keys: list[str]) -> None:
+        lines.append(f"\n{title}")
+        for k in keys:
+            v = getattr(obj, k)
+            if v is not None:
+                lines.append(f"{k} = {v!r}")
+
+    section("[fin]", design.fin, sorted(_SECTIONS["fin"]))
+    section("[fin_magnet]", design.fin_magnet, sorted(_SECTIONS["fin_magnet"]))
+    section("[coil]", design.coil, sorted(_SECTIONS["coil"]))
+    for m in design.magnets:
+        section("[[magnets]]", m, ["position", "remanence", "radius", "length", "C", "c"])
+        if m.polarity != 1:
+            lines.append(f"polarity = {m.polarity}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,361 @@
+"""Fixed points of the actuator, their linear stability, and their branches in a parameter.
+
+Fixed points are the roots of F(x) = sum_i f_i(x) - k x between the magnets next to the fin (v = 0).
+None is missed: between two consecutive roots of F' the function F is monotone and holds at most
+one root, and the same holds one level down, so the roots of F follow from those of F', which
+follow from those of F'', which follow from those of F''' found by a dense scan (Chebyshev-spaced,
+denser near the magnets). For the paper's attracting magnets F''' > 0 everywhere, so the cascade is
+exact there. Each root is bracketed in double precision and polished by Newton steps in extended
+precision (``np.longdouble``), so that the near-degenerate roots of a design just below the
+critical ratio come out to the accuracy their conditioning allows.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq
+
+from magfin.model import Model, critical_ratio, determinant, force_derivative, potential
+
+_SCAN_POINTS = 4001
+_CASCADE_DEPTH = 3
+#: Relative size of |Det| below which a fixed point is called degenerate (scale: k plus the sum of
+#: the magnitudes of the magnetic stiffness terms); well above rounding (1e-16) and well below
+#: any design one would build.
+DEGENERATE_RTOL = 1e-12
+
+
+@dataclass(frozen=True)
+class FixedPoint:
+    """One fixed point (x*, 0).
+
+    Attributes
+    ----------
+    x
+        Position (m).
+    kind
+        "center", "saddle", "stable focus", "unstable focus", "stable node", "unstable node" or
+        "degenerate".
+    trace, det
+        Trace (s^-1) and determinant (s^-2) of the Jacobian.
+    eigenvalues
+        The two eigenvalues (s^-1), complex.
+    energy
+        Potential energy per unit mass V(x*) (J/kg), V(0) = 0.
+    """
+
+    x: float
+    kind: str
+    trace: float
+    det: float
+    eigenvalues: tuple[complex, complex]
+    energy: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"x": self.x, "kind": self.kind, "trace": self.trace, "det": self.det,
+                "eigenvalues": [[e.real, e.imag] for e in self.eigenvalues],
+                "energy": self.energy}
+
+
+@dataclass(frozen=True)
+class EquilibriumAnalysis:
+    """All fixed points of a model, sorted by x, with the well around the center.
+
+    Attributes
+    ----------
+    points
+        The fixed points, sorted by position.
+    center
+        The stable point (center/focus/node) closest to the fin's rest position, or None.
+    saddle_left, saddle_right
+        The saddles bounding the center's well on each side (None where the fin can fall onto the
+        magnet without crossing a saddle, which cannot happen for attracting magnets).
+    barrier
+        Energy per unit mass (J/kg) of the lower bounding saddle above the center, or None.
+    max_amplitude
+        Largest amplitude (m) of bounded orbits around the center: the larger distance from the
+        center to a turning point of the separatrix (the orbit at the lower saddle's energy), or
+        None.
+    amplitude_limits
+        (negative, positive) displacements from the center (m) of the separatrix's two turning
+        points: a release at rest at ``center + A`` stays bounded for ``limits[0] < A <
+        limits[1]``. For a symmetric design both are the saddles' distance.
+    """
+
+    points: tuple[FixedPoint, ...]
+    center: FixedPoint | None
+    saddle_left: FixedPoint | None
+    saddle_right: FixedPoint | None
+    barrier: float | None
+    max_amplitude: float | None
+    amplitude_limits: tuple[float, float] | None = None
+
+    @property
+    def has_center(self) -> bool:
+        return self.center is not None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"equilibria": [p.to_dict() for p in self.points],
+                "center": None if self.center is None else self.center.x,
+                "saddle_left": None if self.saddle_left is None else self.saddle_left.x,
+                "saddle_right": None if self.saddle_right is None else self.saddle_right.x,
+                "barrier": self.barrier, "max_amplitude": self.max_amplitude,
+                "amplitude_limits": None if self.amplitude_limits is None
+                else list(self.amplitude_limits)}
+
+
+def classify(trace: float, det: float, *, scale: float = 1.0) -> str:
+    """Name a planar fixed point from the trace (s^-1) and determinant (s^-2) of its Jacobian.
+
+    ``scale`` (s^-2) sets what counts as zero: |det| <= DEGENERATE_RTOL * scale is degenerate.
+    """
+    tol = DEGENERATE_RTOL * scale
+    if abs(det) <= tol:
+        return "degenerate"
+    if det < 0:
+        return "saddle"
+    disc = trace * trace - 4 * det
+    if abs(trace) <= math.sqrt(tol):
+        return "center"
+    stab = "stable" if trace < 0 else "unstable"
+    return f"{stab} focus" if disc < 0 else f"{stab} node"
+
+
+def _scan_grid(lo: float, hi: float, n: int = _SCAN_POINTS) -> np.ndarray:
+    # Chebyshev-spaced nodes: ~ n^-2 spacing at the ends, where the magnet terms vary fastest.
+    s = np.cos(np.linspace(np.pi, 0.0, n))
+    g = lo + (hi - lo) * (s + 1) / 2
+    g[0], g[-1] = lo, hi
+    return g
+
+
+def _polish(model: Model, order: int, root: float, a: float, b: float) -> float:
+    """Newton steps in extended precision on d^order F, kept inside [a, b]."""
+    ld = np.longdouble
+    xr: Any = ld(root)
+    for _ in range(8):
+        fx = force_derivative(model, xr, order, dtype=ld)
+        dfx = force_derivative(model, xr, order + 1, dtype=ld)
+        if dfx == 0:
+            break
+        step = fx / dfx
+        xn = xr - step
+        if not (ld(a) <= xn <= ld(b)):
+            break
+        xr = xn
+        if abs(step) <= abs(xr) * ld(1e-19) + ld(1e-300):
+            break
+    return float(xr)
+
+
+def _roots_of_order(model: Model, order: int, lo: float, hi: float) -> list[float]:
+    """Roots of d^order F in (lo, hi)."""
+    def fn(x: float) -> float:
+        return float(force_derivative(model, x, order, dtype=np.longdouble))
+
+    if order >= _CASCADE_DEPTH:
+        grid = _scan_grid(lo, hi)
+        gv = force_derivative(model, grid, order, dtype=np.longdouble)
+        # every root of this order lies in a cell with a sign change: bracket there directly
+        found: list[float] = []
+        for i in np.nonzero((np.sign(gv[:-1]) * np.sign(gv[1:])) < 0)[0]:
+            a, b = float(grid[i]), float(grid[i + 1])
+            r = brentq(fn, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200)
+            found.append(_polish(model, order, r, a, b))
+        found.extend(float(grid[i]) for i in np.nonzero(gv == 0)[0])
+        return sorted(set(found))
+
+    crit = _roots_of_order(model, order + 1, lo, hi)
+    nodes = [lo, *crit, hi]
+    vals = [fn(x) for x in nodes]
+    roots: list[float] = []
+    bracketed = [False] * (len(nodes) - 1)
+    for j in range(len(nodes) - 1):
+        a, b, fa, fb = nodes[j], nodes[j + 1], vals[j], vals[j + 1]
+        if fa == 0:
+            roots.append(a)
+            bracketed[j] = True
+        elif fa * fb < 0:
+            r = brentq(fn, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200)
+            roots.append(_polish(model, order, r, a, b))
+            bracketed[j] = True
+    # A critical point where the function vanishes to rounding, with no sign change on either
+    # side, is a multiple (tangent) root.
+    scale = _derivative_scale(model, nodes[1:-1], order)
+    for j, s in enumerate(scale, start=1):
+        if (not bracketed[j - 1] and not bracketed[j]
+                and abs(vals[j]) <= 64 * np.finfo(float).eps * s):
+            roots.append(nodes[j])
+    roots = sorted(set(r for r in roots if lo < r < hi))
+    return _merge_close(roots, lo, hi)
+
+
+def _merge_close(roots: list[float], lo: float, hi: float) -> list[float]:
+    out: list[float] = []
+    for r in roots:
+        if out and abs(r - out[-1]) <= 4 * np.finfo(float).eps * max(abs(lo), abs(hi)):
+            continue
+        out.append(r)
+    return out
+
+
+def _derivative_scale(model: Model, xs: list[float], order: int) -> list[float]:
+    """Sum of magnitudes of the terms of d^order F: the size of its rounding error's reference."""
+    a = model.alpha
+    rising = math.prod(a + j for j in range(order))
+    out = []
+    for x in xs:
+        s = sum(abs(ci) * rising * abs(x - p) ** (-(a + order))
+                for ci, p in zip(model.effective_c, model.positions, strict=True))
+        s += model.k * (abs(x) if order == 0 else (1.0 if order == 1 else 0.0))
+        out.append(s)
+    return out
+
+
+def _inner_domain(model: Model) -> tuple[float, float]:
+    lo, hi = model.domain
+    # No root lies closer to a magnet than the distance where its own force alone exceeds every
+    # other force could be; 1e-9 of the gap is far inside that for any design with finite c.
+    width = hi - lo
+    return lo + 1e-9 * width, hi - 1e-9 * width
+
+
+def fixed_points(model: Model) -> tuple[FixedPoint, ...]:
+    """All fixed points between the magnets next to the fin, sorted by x.
+
+    Parameters
+    ----------
+    model
+        Model constants (gamma only enters the classification, not the positions).
+
+    Returns
+    -------
+    tuple of FixedPoint
+    """
+    lo, hi = _inner_domain(model)
+    roots = _roots_of_order(model, 0, lo, hi)
+    return tuple(_describe(model, r) for r in roots)
+
+
+def _describe(model: Model, x: float) -> FixedPoint:
+    det = float(determinant(model, x))
+    trace = 0.0 - model.gamma
+    scale = _derivative_scale(model, [x], 1)[0]
+    kind = classify(trace, det, scale=scale)
+    sq = cmath.sqrt(trace * trace - 4 * det)
+    eig = ((trace - sq) / 2, (trace + sq) / 2)
+    return FixedPoint(x=float(x), kind=kind, trace=trace, det=det, eigenvalues=eig,
+                      energy=float(potential(model, x)))
+
+
+def analyse(model: Model) -> EquilibriumAnalysis:
+    """Fixed points plus the center nearest the rest position, its bounding saddles and barrier."""
+    pts = fixed_points(model)
+    stable = [p for p in pts if p.det > 0 and p.kind != "degenerate"]
+    if not stable:
+        return EquilibriumAnalysis(pts, None, None, None, None, None)
+    center = min(stable, key=lambda p: abs(p.x))
+    left = [p for p in pts if p.x < center.x and p.kind in ("saddle", "degenerate")]
+    right = [p for p in pts if p.x > center.x and p.kind in ("saddle", "degenerate")]
+    sl = max(left, key=lambda p: p.x) if left else None
+    sr = min(right, key=lambda p: p.x) if right else None
+    bounds = [s for s in (sl, sr) if s is not None]
+    if not bounds:
+        return EquilibriumAnalysis(pts, center, sl, sr, None, None)
+    low = min(bounds, key=lambda s: s.energy)
+    barrier = low.energy - center.energy
+    limits = _separatrix_limits(model, center.x, low, sl, sr)
+    return EquilibriumAnalysis(pts, center, sl, sr, barrier, max(abs(limits[0]), limits[1]),
+                               limits)
+
+
+def _separatrix_limits(model: Model, xc: float, low: FixedPoint, sl: FixedPoint | None,
+                       sr: FixedPoint | None) -> tuple[float, float]:
+    """Turning points of the separatrix through the lower saddle, relative to the center."""
+    e = low.energy
+    lo, hi = _inner_domain(model)
+    out = []
+    for s, edge in ((sl, lo), (sr, hi)):
+        if s is low:
+            out.append(s.x - xc)
+            continue
+        far = edge if s is None else s.x
+        def g(x: float) -> float:
+            return float(potential(model, x)) - e
+        if g(far) < 0:  # energy never reaches the separatrix's on this side before `far`
+            out.append(far - xc)
+            continue
+        out.append(brentq(g, xc, far, xtol=1e-300, rtol=4 * np.finfo(float).eps) - xc)
+    return out[0], out[1]
+
+
+def fppoly3(model: Model, x: np.ndarray) -> np.ndarray:
+    """The symmetric fixed-point polynomial, paper eq. (fppoly3), for alpha = 4 (m^9 s^-2).
+
+    ``x [8 c x0 (x^2 + x0^2) - k (x^2 - x0^2)^4]``; its roots are the fixed points.
+    """
+    if not model.is_symmetric or model.alpha != 4:
+        raise ValueError("fppoly3 holds for the symmetric design with alpha = 4")
+    c, x0 = model.c[1], model.positions[1]
+    xa = np.asarray(x, dtype=float)
+    return np.asarray(xa * (8 * c * x0 * (xa**2 + x0**2) - model.k * (xa**2 - x0**2) ** 4))
+
+
+def symmetric_summary(model: Model) -> dict[str, float] | None:
+    """Det at the origin (eq. tradeoff) and the critical ratio, for a symmetric design."""
+    if not model.is_symmetric:
+        return None
+    x0 = model.positions[1]
+    return {"c_over_k": model.c[1] / model.k,
+            "critical_c_over_k": critical_ratio(x0, model.alpha),
+            "det_origin": model.k - 2 * model.alpha * model.c[1] / x0 ** (model.alpha + 1)}
+
+
+@dataclass(frozen=True)
+class Branches:
+    """Fixed points along a parameter sweep (paper Fig. 5).
+
+    Attributes
+    ----------
+    parameter
+        Swept values (units of the parameter).
+    centers, saddles_left, saddles_right
+        Position (m) of the center and of its bounding saddles at each value; NaN where absent.
+    annihilation
+        First swept value at which the center is gone (it met a saddle), or None.
+    """
+
+    parameter: np.ndarray
+    centers: np.ndarray
+    saddles_left: np.ndarray
+    saddles_right: np.ndarray
+    annihilation: float | None
+
+    def to_dict(self) -> dict[str, Any]:
+        def clean(a: np.ndarray) -> list[float | None]:
+            return [None if not np.isfinite(v) else float(v) for v in a]
+        return {"parameter": [float(p) for p in self.parameter], "center": clean(self.centers),
+                "saddle_left": clean(self.saddles_left),
+                "saddle_right": clean(self.saddles_right), "annihilation": self.annihilation}
+
+
+def branches(models: list[Model], parameter: np.ndarray) -> Branches:
+    """Track the center and its saddles over a list of models (one per parameter value)."""
+    n = len(models)
+    cen, sl, sr = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+    ann = None
+    for i, m in enumerate(models):
+        an = analyse(m)
+        if an.center is None:
+            if ann is None and i > 0:
+                ann = float(parameter[i])
+            continue
+        cen[i] = an.center.x
+        sl[i] = an.saddle_left.x if an.saddle_left else np.nan
+        sr[i] = an.saddle_right.x if an.saddle_right else np.nan
+    return Branches(np.asarray(parameter, dtype=float), cen, sl, sr, ann)

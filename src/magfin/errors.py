@@ -1,0 +1,59 @@
+"""The one error type magfin raises for bad designs and bad arguments."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+class MagfinError(ValueError):
+    """A design or argument that magfin refuses.
+
+    The message names the parameter, the value given and what is allowed; the CLI prints it on
+    one line and exits with status 2.
+
+    Parameters
+    ----------
+    parameter
+        Name of the offending parameter, as the user wrote it (e.g. ``"mass"``, ``"--t-end"``).
+    value
+        The value given.
+    allowed
+        What would have been accepted, in words (e.g. ``"a finite number > 0 (kg)"``).
+    """
+
+    def __init__(self, parameter: str, value: Any, allowed: str) -> None:
+        self.parameter = parameter
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{parameter} = {value!r} is not allowed: expected {allowed}")
+
+
+def check_finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False,
+                 unit: str = "") -> float:
+    """Return ``value`` as a float, or raise :class:`MagfinError` naming ``name``.
+
+    Parameters
+    ----------
+    name
+        Parameter name used in the message.
+    value
+        Value to check; bools and non-numbers are refused.
+    positive, nonnegative
+        Require ``value > 0`` or ``value >= 0``.
+    unit
+        Unit shown in the message, e.g. ``"m"``.
+    """
+    suffix = f" ({unit})" if unit else ""
+    if positive:
+        want = f"a finite number > 0{suffix}"
+    elif nonnegative:
+        want = f"a finite number >= 0{suffix}"
+    else:
+        want = f"a finite number{suffix}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise MagfinError(name, value, want)
+    v = float(value)
+    if not math.isfinite(v) or (positive and v <= 0) or (nonnegative and v < 0):
+        raise MagfinError(name, value, want)
+    return v

@@ -1,0 +1,328 @@
+"""Integrating the fin's motion: one accurate trajectory with events, or many at once.
+
+:func:`simulate` integrates one trajectory with scipy's DOP853 at tight tolerances (rtol 1e-12 by
+default, which keeps the energy of undamped runs to ~1e-10 relative over tens of periods) and stops
+when the fin magnet comes within the contact distance of a fixed magnet, where the dipole force is
+singular: the result then carries the contact's time and position instead of NaN. Crossing a
+saddle bounding the center's well outward is reported as an escape.
+
+:func:`simulate_batch` advances many initial conditions at once with a vectorised fixed-step
+classical Runge-Kutta scheme (4th order); contact freezes a trajectory where it touches. It is the
+workhorse for sweeps; ``benchmarks/bench_batch.py`` measures it against a loop of ``solve_ivp``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+
+from magfin.equilibria import analyse
+from magfin.errors import MagfinError, check_finite
+from magfin.model import Model, energy, force
+
+Forcing = Callable[[float, float, float], float]
+
+#: Default contact distance (m) when none is given: 3 mm, the paper magnets' length, i.e. the
+#: center-to-center distance at which two such coaxial 3 mm magnets touch.
+DEFAULT_CONTACT = 3e-3
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened during a run.
+
+    Attributes
+    ----------
+    kind
+        "contact" (the fin magnet touched a fixed magnet; the run stops) or "escape" (it crossed a
+        saddle bounding the center's well, moving outward).
+    t
+        Time (s).
+    x
+        Position (m).
+    """
+
+    kind: str
+    t: float
+    x: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "t": self.t, "x": self.x}
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A simulated run.
+
+    Attributes
+    ----------
+    t
+        Sample times (s), shape (n,).
+    x, v
+        Position (m) and velocity (m/s) at those times.
+    energy
+        Mechanical energy per unit mass v^2/2 + V(x) (J/kg), V(0) = 0.
+    events
+        Escape and contact events, in time order.
+    nfev
+        Right-hand-side evaluations used.
+    """
+
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    v: NDArray[np.float64]
+    energy: NDArray[np.floating[Any]]
+    events: tuple[Event, ...] = field(default=())
+    nfev: int = 0
+
+    @property
+    def event(self) -> Event | None:
+        """The first event, or None."""
+        return self.events[0] if self.events else None
+
+    @property
+    def contact(self) -> Event | None:
+        return next((e for e in self.events if e.kind == "contact"), None)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"t": self.t.tolist(), "x": self.x.tolist(), "v": self.v.tolist(),
+                "energy": self.energy.tolist(),
+                "event": None if self.event is None else self.event.to_dict(),
+                "events": [e.to_dict() for e in self.events]}
+
+
+def check_initial_position(model: Model, x0: float, contact_distance: float,
+                           name: str = "initial position") -> float:
+    """Refuse a start at, beyond or inside a magnet (MagfinError naming ``name``)."""
+    x0 = check_finite(name, x0, unit="m")
+    lo, hi = model.domain
+    a, b = lo + contact_distance, hi - contact_distance
+    if not a < x0 < b:
+        raise MagfinError(name, x0, f"a position between the magnets, {a:.6g} < x < {b:.6g} m "
+                          f"(magnets at {lo:g} and {hi:g} m, contact distance {contact_distance:g}"
+                          " m)")
+    return x0
+
+
+def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
+             forcing: Forcing | None = None, n_samples: int | None = None,
+             t_eval: ArrayLike | None = None, rtol: float = 1e-12, atol: float = 1e-16,
+             contact_distance: float = DEFAULT_CONTACT, detect_escape: bool = True) -> Trajectory:
+    """Integrate one trajectory from (x0, v0).
+
+    Parameters
+    ----------
+    model
+        Model constants (damping included).
+    x0, v0
+        Initial position (m) and velocity (m/s).
+    t_end
+        Duration (s), > 0.
+    forcing
+        Extra acceleration u(t, x, v) (m s^-2), e.g. a solenoid current times its coefficient.
+    n_samples
+        Number of equally spaced output samples; default 200 per small-amplitude period, at least
+        2001.
+    t_eval
+        Explicit output times (s), instead of ``n_samples``.
+    rtol, atol
+        DOP853 tolerances (atol in the units of x and v: m, m/s).
+    contact_distance
+        Center-to-center distance (m) at which the fin touches a fixed magnet; the run stops there.
+    detect_escape
+        Report crossing a saddle of the center's well outward (non-terminal).
+
+    Returns
+    -------
+    Trajectory
+    """
+    t_end = check_finite("t-end", t_end, positive=True, unit="s")
+    v0 = check_finite("initial velocity", v0, unit="m/s")
+    x0 = check_initial_position(model, x0, contact_distance)
+    lo, hi = model.domain
+    if t_eval is None:
+        if n_samples is None:
+            w = np.sqrt(max(model.k, 1e-300))
+            n_samples = max(2001, int(200 * t_end * w / (2 * np.pi)) + 1)
+        te = np.linspace(0.0, t_end, n_samples)
+    else:
+        te = np.asarray(t_eval, dtype=float)
+
+    def fun(t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        x, v = y
+        a = float(force(model, x)) - model.gamma * v
+        if forcing is not None:
+            a += forcing(t, x, v)
+        return np.array([v, a])
+
+    def hit_left(t: float, y: NDArray[np.float64]) -> float:
+        return float(y[0] - (lo + contact_distance))
+
+    def hit_right(t: float, y: NDArray[np.float64]) -> float:
+        return float((hi - contact_distance) - y[0])
+
+    events: list[Any] = [hit_left, hit_right]
+    for ev in events:
+        ev.terminal = True
+        ev.direction = -1
+    saddles: list[tuple[float, int]] = []
+    if detect_escape:
+        an = analyse(model)
+        if an.saddle_left is not None:
+            saddles.append((an.saddle_left.x, -1))
+        if an.saddle_right is not None:
+            saddles.append((an.saddle_right.x, +1))
+    for xs, side in saddles:
+        def crossed(t: float, y: NDArray[np.float64], xs: float = xs, side: int = side) -> float:
+            return float(side * (y[0] - xs))
+        crossed.direction = 1  # type: ignore[attr-defined]
+        events.append(crossed)
+
+    sol = solve_ivp(fun, (0.0, t_end), [x0, v0], method="DOP853", t_eval=te[te <= t_end],
+                    rtol=rtol, atol=atol, events=events, dense_output=False)
+    found: list[Event] = []
+    end_state: NDArray[np.float64] | None = None
+    for i, (tev, yev) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):
+        kind = "contact" if i < 2 else "escape"
+        for tt, yy in zip(tev, yev, strict=True):
+            found.append(Event(kind, float(tt), float(yy[0])))
+            if kind == "contact":
+                end_state = np.asarray(yy)
+    found.sort(key=lambda e: e.t)
+    t, x, v = sol.t, sol.y[0], sol.y[1]
+    if end_state is not None:
+        # the run ended at the contact: close the record with the contact state itself
+        t = np.append(t, found[-1].t)
+        x = np.append(x, end_state[0])
+        v = np.append(v, end_state[1])
+    return Trajectory(t=t, x=x, v=v, energy=energy(model, x, v), events=tuple(found),
+                      nfev=int(sol.nfev))
+
+
+RhsBatch = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
+
+
+def rk4_batch(fun: RhsBatch, y0: ArrayLike, t_end: float, dt: float, *,
+              record_every: int = 1,
+              frozen: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None,
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Classical RK4 on a batch of states, fixed step.
+
+    Parameters
+    ----------
+    fun
+        ``fun(t, y)`` with ``y`` of shape (n_state, n_batch), returning the same shape.
+    y0
+        Initial states, shape (n_state, n_batch).
+    t_end, dt
+        Duration and step (s); the step is shrunk to divide ``t_end`` exactly.
+    record_every
+        Keep every this many steps in the output.
+    frozen
+        Optional ``frozen(y) -> bool mask (n_batch,)``: trajectories that are stopped (e.g. in
+        contact) keep their state.
+
+    Returns
+    -------
+    t, y, stopped_at
+        Times (n_out,), states (n_out, n_state, n_batch), and the time each trajectory froze
+        (inf if never).
+    """
+    y = np.array(y0, dtype=float)
+    n = max(1, int(np.ceil(t_end / dt - 1e-9)))
+    h = t_end / n
+    out_t = [0.0]
+    out_y = [y.copy()]
+    stopped_at = np.full(y.shape[1], np.inf)
+    mask = np.zeros(y.shape[1], bool) if frozen is None else frozen(y)
+    stopped_at[mask] = 0.0
+    for i in range(n):
+        t = i * h
+        k1 = fun(t, y)
+        k2 = fun(t + h / 2, y + h / 2 * k1)
+        k3 = fun(t + h / 2, y + h / 2 * k2)
+        k4 = fun(t + h, y + h * k3)
+        ynew = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if frozen is not None:
+            ynew[:, mask] = y[:, mask]
+            now = frozen(ynew) & ~mask
+            stopped_at[now] = t + h
+            mask = mask | now
+        y = ynew
+        if (i + 1) % record_every == 0 or i == n - 1:
+            out_t.append(t + h)
+            out_y.append(y.copy())
+    return np.asarray(out_t), np.stack(out_y), stopped_at
+
+
+@dataclass(frozen=True)
+class BatchTrajectories:
+    """Many trajectories on one time grid.
+
+    Attributes
+    ----------
+    t
+        Times (s), shape (n,).
+    x, v
+        Positions (m) and velocities (m/s), shape (n, n_batch).
+    contact_time
+        Time (s) each trajectory touched a magnet (inf if never); its state is frozen after.
+    """
+
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    v: NDArray[np.float64]
+    contact_time: NDArray[np.float64]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"t": self.t.tolist(), "x": self.x.T.tolist(), "v": self.v.T.tolist(),
+                "contact_time": [None if not np.isfinite(c) else float(c)
+                                 for c in self.contact_time]}
+
+
+def simulate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: float = 1.0, *,
+                   dt: float | None = None, record_every: int = 1,
+                   contact_distance: float = DEFAULT_CONTACT) -> BatchTrajectories:
+    """Integrate many initial conditions of the unforced model at once (fixed-step RK4).
+
+    Parameters
+    ----------
+    model
+        Model constants.
+    x0, v0
+        Initial positions (m) and velocities (m/s), broadcast to one shape (n_batch,).
+    t_end
+        Duration (s).
+    dt
+        Step (s); default 1/1000 of the small-amplitude period 2 pi/sqrt(k) (RK4's energy error
+        is then ~1e-12 relative per period for orbits well inside the well).
+    record_every
+        Keep every this many steps.
+    contact_distance
+        Center-to-center contact distance (m).
+    """
+    t_end = check_finite("t-end", t_end, positive=True, unit="s")
+    xa, va = np.broadcast_arrays(np.atleast_1d(np.asarray(x0, float)),
+                                 np.atleast_1d(np.asarray(v0, float)))
+    for xi in xa:
+        check_initial_position(model, float(xi), contact_distance)
+    if dt is None:
+        dt = 2 * np.pi / np.sqrt(model.k) / 1000
+    lo, hi = model.domain
+    g = model.gamma
+
+    def fun(t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        xc = np.clip(y[0], lo + contact_distance, hi - contact_distance)
+        return np.stack([y[1], force(model, xc) - g * y[1]])
+
+    def frozen(y: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return np.asarray((y[0] <= lo + contact_distance) | (y[0] >= hi - contact_distance))
+
+    t, ys, stopped = rk4_batch(fun, np.stack([xa, va]), t_end, dt, record_every=record_every,
+                               frozen=frozen)
+    return BatchTrajectories(t=t, x=ys[:, 0, :], v=ys[:, 1, :], contact_time=stopped)

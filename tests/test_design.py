@@ -1,0 +1,105 @@
+"""Design -> model constants, against the paper's Table 1 and hand calculations."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import pytest
+
+from magfin.design import (
+    PAPER_DESIGN_FILE,
+    Beam,
+    Design,
+    FixedMagnet,
+    beam_stiffness,
+    design_from_dict,
+    design_to_toml,
+    load_design,
+    magnet_constant,
+    paper_design,
+)
+from magfin.errors import MagfinError
+
+
+def test_magnet_constant_matches_paper() -> None:
+    # Paper: C = 2.460e-10 N m^4 (4 digits) for Br = 1.2 T, R = 1.5 mm, l = 3 mm. By hand:
+    # 3 mu0/(2 pi) (Br/mu0)^2 (pi R^2 l)^2 = 6e-7 * (9.549e5)^2 * (2.1206e-8)^2 = 2.4604e-10.
+    C = magnet_constant(1.2, 1.5e-3, 3e-3)
+    assert C == pytest.approx(2.460e-10, rel=5e-4)  # paper rounds to 4 digits
+    hand = 6e-7 * (1.2 / (4e-7 * math.pi)) ** 2 * (math.pi * 1.5e-3**2 * 3e-3) ** 2
+    assert C == pytest.approx(hand, rel=1e-6)  # mu_0 (CODATA 2018) differs from 4 pi e-7 by 1e-10
+
+
+def test_stiffness_matches_paper() -> None:
+    # K = E w t^3/12 * 3L/(y^2 (L-y)^2) = 0.2e9 * 1.0417e-13 * 0.09 / (0.015^4) = 37.037 N/m
+    K = beam_stiffness(0.2e9, 0.03, 0.01, 0.5e-3, 0.015)
+    assert K == pytest.approx(0.2e9 * 0.01 * 0.5e-3**3 / 12 * 3 * 0.03 / 0.015**4, rel=1e-12)
+    assert K == pytest.approx(37.04, abs=0.01)  # paper text 37.03, README 37.04: both 4 digits
+
+
+def test_table1(paper: Design) -> None:
+    m = paper.model()
+    assert m.c[0] == pytest.approx(2.919e-9, rel=2e-4)  # Table 1, 4 digits
+    assert m.k == pytest.approx(439.3, rel=2e-4)
+    q = paper.replace(damping_ratio=0.5).model()
+    assert q.gamma == pytest.approx(20.96, rel=3e-4)  # 2 * 0.5 * sqrt(439.35) = 20.961
+    assert q.gamma == pytest.approx(math.sqrt(m.k), rel=1e-12)
+    assert m.positions == (-0.01, 0.01)
+
+
+def test_toml_round_trip(paper: Design) -> None:
+    again = design_from_dict(__import__("tomllib").loads(design_to_toml(paper)))
+    assert again.model() == paper.model()
+    assert again.coil == paper.coil
+
+
+def test_paper_file_is_the_paper_design() -> None:
+    assert load_design(PAPER_DESIGN_FILE).model() == paper_design().model()
+
+
+def test_given_constants_instead_of_geometry() -> None:
+    d = Design(magnets=(FixedMagnet(position=-0.01, C=2e-10), FixedMagnet(position=0.01, c=3e-9)),
+               fin=Beam(stiffness=40.0), mass=0.1)
+    m = d.model()
+    assert m.c == pytest.approx((2e-9, 3e-9), rel=1e-15)
+    assert m.k == pytest.approx(400.0, rel=1e-15)
+
+
+def test_repelling_magnet_is_negative() -> None:
+    d = paper_design()
+    rep = d.replace(magnets=(d.magnets[0], FixedMagnet(position=0.01, remanence=1.2, radius=1.5e-3,
+                                                       length=3e-3, polarity=-1)))
+    assert rep.model().c[1] == pytest.approx(-d.model().c[1], rel=1e-15)
+
+
+def _fin(**kw: float) -> dict[str, object]:
+    return {"fin": Beam(**kw)}
+
+
+def _mags(a: float, b: float) -> dict[str, object]:
+    return {"magnets": (FixedMagnet(position=a, C=1e-10), FixedMagnet(position=b, C=1e-10))}
+
+
+@pytest.mark.parametrize(
+    ("change", "param"),
+    [(lambda: {"mass": -1.0}, "mass"), (lambda: {"mass": 0.0}, "mass"),
+     (lambda: {"mass": float("nan")}, "mass"), (lambda: {"alpha": 1.0}, "alpha"),
+     (lambda: {"damping_ratio": -0.1}, "damping_ratio"),
+     (lambda: {"damping_ratio": 0.1, "gamma": 1.0}, "damping"),
+     (lambda: _fin(stiffness=-3.0), "fin.stiffness"),
+     (lambda: _fin(magnet_position=0.04), "fin.magnet_position"),
+     (lambda: _mags(0.01, 0.02), "x"),
+     (lambda: _mags(-0.002, 0.01), "magnets.position")],
+)
+def test_bad_designs_name_the_parameter(change: Callable[[], dict[str, object]],
+                                        param: str) -> None:
+    with pytest.raises(MagfinError) as info:
+        paper_design().replace(**change())
+    assert info.value.parameter == param
+
+
+def test_unknown_key_is_refused() -> None:
+    with pytest.raises(MagfinError, match=r"fin\.lenght"):
+        design_from_dict({"fin": {"lenght": 0.03}, "magnets": [{"position": -0.01, "C": 1e-10},
+                                                               {"position": 0.01, "C": 1e-10}]})

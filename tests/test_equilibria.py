@@ -1,0 +1,164 @@
+"""Fixed points and stability against the paper's closed forms and independent scans."""
+
+from __future__ import annotations
+
+from decimal import Decimal, getcontext
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from magfin.equilibria import analyse, branches, classify, fixed_points, fppoly3
+from magfin.model import Model, critical_ratio, force, force_derivative, symmetric_model
+
+
+def test_paper_fixed_points(model: Model) -> None:
+    pts = fixed_points(model)
+    assert [p.kind for p in pts] == ["saddle", "center", "saddle"]
+    assert pts[1].x == 0.0
+    assert pts[1].det == pytest.approx(model.k - 8 * model.c[0] / 0.01**5, rel=1e-13)
+    assert pts[2].x == pytest.approx(3.48e-3, abs=5e-6)  # README: saddles at +-3.48 mm
+    assert pts[0].x == pytest.approx(-pts[2].x, rel=1e-14)
+
+
+def test_symmetric_roots_are_fppoly3_roots(model: Model) -> None:
+    # nonzero roots of fppoly3 solve 8 c x0 (u + x0^2) = k (u - x0^2)^4 in u = x^2; numpy's
+    # companion-matrix roots of that quartic are an independent route
+    c, k, x0 = model.c[0], model.k, 0.01
+    quartic = k * np.poly1d([1.0, -x0**2]) ** 4 - np.poly1d([8 * c * x0, 8 * c * x0**3])
+    u = np.array([r.real for r in quartic.r if abs(r.imag) < 1e-12 * x0**2 and 0 < r.real < x0**2])
+    assert len(u) == 1
+    xs = fixed_points(model)[2].x
+    assert xs == pytest.approx(np.sqrt(u[0]), rel=1e-10)  # quartic roots are well conditioned
+    assert abs(fppoly3(model, np.array([xs]))[0]) < 1e-12 * k * x0**9
+
+
+def _saddle_exact(c: float, k: float, x0: float) -> float:
+    """Positive saddle of the symmetric alpha = 4 design in 50-digit decimals (Newton on u)."""
+    getcontext().prec = 50
+    C, K, X = Decimal(c), Decimal(k), Decimal(x0)
+    u = Decimal(0)
+    for _ in range(200):
+        g = K * (u - X * X) ** 4 - 8 * C * X * (u + X * X)
+        dg = 4 * K * (u - X * X) ** 3 - 8 * C * X
+        step = g / dg
+        u -= step
+        if abs(step) < Decimal(10) ** -45 * X * X:
+            break
+    return float(u.sqrt())
+
+
+@pytest.mark.parametrize("delta", [1e-3, 1e-6, 1e-9])
+def test_near_critical_roots_resolved(delta: float) -> None:
+    # c/k = (1 - delta) x0^5/8: saddles at ~ x0 sqrt(delta/5). The saddle's relative sensitivity to
+    # the inputs' own rounding is ~ eps/(2 delta); magfin polishes in extended precision
+    # (eps 1.1e-19), so 1e-16/delta + 4 eps bounds the error with margin.
+    x0, k = 0.01, 439.3
+    c = (1 - delta) * x0**5 / 8 * k
+    pts = fixed_points(symmetric_model(c, k, x0))
+    assert [p.kind for p in pts] == ["saddle", "center", "saddle"]
+    exact = _saddle_exact(c, k, x0)
+    assert pts[2].x == pytest.approx(exact, rel=1e-16 / delta + 1e-15)
+    assert pts[0].x == pytest.approx(-exact, rel=1e-16 / delta + 1e-15)
+
+
+def test_roots_merge_at_critical_ratio() -> None:
+    x0, k = 0.01, 439.3
+    below = fixed_points(symmetric_model(0.999 * critical_ratio(x0) * k, k, x0))
+    above = fixed_points(symmetric_model(1.001 * critical_ratio(x0) * k, k, x0))
+    assert len(below) == 3 and below[2].x < 1e-3
+    assert len(above) == 1 and above[0].kind == "saddle" and above[0].x == 0.0
+    spread = [fixed_points(symmetric_model((1 - d) * critical_ratio(x0) * k, k, x0))[2].x
+              for d in (1e-2, 1e-4, 1e-6)]
+    # saddle ~ x0 sqrt(delta/5): each factor 100 in delta is a factor 10 in position
+    np.testing.assert_allclose(np.array(spread[:-1]) / np.array(spread[1:]), 10.0, rtol=2e-2)
+
+
+def test_eigenvalues_match_finite_difference_jacobian() -> None:
+    m = Model(k=439.3, c=(3.3e-9, 2.6e-9), positions=(-0.011, 0.009), gamma=3.0, bias=2e-10)
+    for p in fixed_points(m):
+        h = 1e-8
+        dfdx = (force(m, p.x + h) - force(m, p.x - h)) / (2 * h)
+        jac = np.array([[0.0, 1.0], [dfdx, -m.gamma]])
+        ev = np.sort_complex(np.linalg.eigvals(jac))
+        np.testing.assert_allclose(np.sort_complex(np.array(p.eigenvalues)), ev, rtol=1e-6,
+                                   atol=1e-6)
+
+
+def test_classification() -> None:
+    assert classify(0.0, 5.0) == "center"
+    assert classify(-1.0, 5.0) == "stable focus"
+    assert classify(-10.0, 5.0) == "stable node"
+    assert classify(1.0, 5.0) == "unstable focus"
+    assert classify(10.0, 5.0) == "unstable node"
+    assert classify(0.0, -5.0) == "saddle"
+    assert classify(0.0, 0.0) == "degenerate"
+
+
+def test_damping_changes_kinds_not_positions(model: Model) -> None:
+    damped = model.replace(gamma=20.96)
+    a, b = fixed_points(model), fixed_points(damped)
+    assert [p.x for p in a] == [p.x for p in b]
+    assert b[1].kind == "stable focus"  # gamma^2 = 439 < 4 Det(0) = 823
+
+
+def test_no_center_is_reported_not_refused() -> None:
+    an = analyse(symmetric_model(2e-11 * 439.3, 439.3, 0.01))
+    assert an.center is None and len(an.points) == 1 and an.points[0].kind == "saddle"
+
+
+def test_barrier_is_potential_difference(model: Model) -> None:
+    from magfin.model import potential
+    an = analyse(model)
+    assert an.barrier == pytest.approx(float(potential(model, an.saddle_right.x)), rel=1e-12)
+    assert an.max_amplitude == pytest.approx(an.saddle_right.x, rel=1e-14)
+
+
+def test_repulsive_magnets_single_center() -> None:
+    # repelling magnets only stiffen the fin: one center, no saddle
+    pts = fixed_points(Model(k=439.3, c=(-2.9e-9, -2.9e-9), positions=(-0.01, 0.01)))
+    assert [p.kind for p in pts] == ["center"]
+
+
+def test_bias_branch_annihilates(model: Model) -> None:
+    bs = np.linspace(0, 3e-9, 61)
+    br = branches([model.replace(bias=b) for b in bs], bs)
+    assert br.centers[0] == 0.0 and np.all(np.diff(br.centers[np.isfinite(br.centers)]) > 0)
+    assert br.annihilation is not None and 0 < br.annihilation <= 3e-9
+
+
+def _sign_change_roots(m: Model, n: int = 200_001) -> int:
+    lo, hi = m.domain
+    s = np.cos(np.linspace(np.pi, 0, n))
+    x = lo + (hi - lo) * (s + 1) / 2
+    f = force(m, x[1:-1])
+    return int(np.count_nonzero(np.sign(f[:-1]) != np.sign(f[1:])))
+
+
+designs = st.builds(
+    lambda c1, c2, x1, x2, alpha, k, b: Model(k=k, c=(c1, c2), positions=(-x1, x2), alpha=alpha,
+                                              bias=b),
+    st.floats(-5e-9, 8e-9), st.floats(-5e-9, 8e-9), st.floats(5e-3, 2e-2), st.floats(5e-3, 2e-2),
+    st.floats(1.5, 6.0), st.floats(50.0, 2000.0), st.floats(-1e-9, 1e-9))
+
+
+@settings(max_examples=60, deadline=None)
+@given(designs)
+def test_random_designs_force_balance_and_nothing_missed(m: Model) -> None:
+    pts = fixed_points(m)
+    lo, hi = m.domain
+    for p in pts:
+        assert lo < p.x < hi
+        # |F(x*)| at rounding level: of its largest term (sum of magnitudes) and of the slope
+        # times one ulp of x* (a root exact to within rounding of x itself); safety factor 64
+        scale = m.k * abs(p.x) + sum(abs(ci) / abs(p.x - xi) ** m.alpha
+                                     for ci, xi in zip(m.effective_c, m.positions, strict=True))
+        scale += abs(float(force_derivative(m, p.x, 1))) * max(abs(p.x), abs(lo), abs(hi))
+        assert abs(float(force(m, p.x))) <= 64 * np.finfo(float).eps * scale
+    # a dense independent scan (200,001 Chebyshev nodes) finds no sign change that was missed;
+    # tangent roots have no sign change, so the scan is a lower bound
+    assert len([p for p in pts if p.kind != "degenerate"]) >= _sign_change_roots(m)
+    nondeg = [p for p in pts if p.kind != "degenerate"]
+    assert len(nondeg) == _sign_change_roots(m) or any(
+        abs(float(force_derivative(m, p.x, 1))) < 1e-6 * m.k for p in pts)

@@ -1,0 +1,72 @@
+"""The equation of motion: force, potential and Jacobian against independent derivations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from magfin.model import (
+    Model,
+    critical_ratio,
+    determinant,
+    force,
+    force_derivative,
+    potential,
+    symmetric_model,
+)
+
+
+def test_force_is_papers_controlled_equation(model: Model) -> None:
+    # paper section 3: v' = c/(x - x0)^4 - c/(x + x0)^4 - k x
+    x = np.linspace(-6e-3, 6e-3, 101)
+    c, x0 = model.c[0], 0.01
+    np.testing.assert_allclose(force(model, x), c / (x - x0) ** 4 - c / (x + x0) ** 4 - model.k * x,
+                               rtol=1e-12, atol=1e-14)
+
+
+def test_force_is_minus_gradient_of_potential(model: Model) -> None:
+    # central difference with h = 1e-7 m: truncation ~ h^2 F''' ~ 1e-9 relative, rounding
+    # ~ eps V / h ~ 1e-12: 1e-6 relative tolerance leaves a wide margin
+    m = model.replace(c=(3.1e-9, 2.5e-9), positions=(-0.011, 0.009), bias=1e-10)
+    x = np.linspace(-5e-3, 5e-3, 41)
+    h = 1e-7
+    num = -(potential(m, x + h) - potential(m, x - h)) / (2 * h)
+    np.testing.assert_allclose(num, force(m, x), rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_derivatives_against_finite_differences(model: Model, order: int) -> None:
+    m = model.replace(c=(3.1e-9, -1.5e-9), positions=(-0.011, 0.009), alpha=3.3)
+    x = np.linspace(-4e-3, 4e-3, 17)
+    h = 1e-6
+    num = (force_derivative(m, x + h, order - 1) - force_derivative(m, x - h, order - 1)) / (2 * h)
+    np.testing.assert_allclose(force_derivative(m, x, order), num, rtol=1e-6)
+
+
+def test_det_at_origin_is_tradeoff(model: Model) -> None:
+    # paper eq. (tradeoff): Det(0) = k - 8 c/x0^5
+    assert determinant(model, 0.0) == pytest.approx(model.k - 8 * model.c[0] / 0.01**5, rel=1e-14)
+
+
+def test_bias_equals_shifted_constants(model: Model) -> None:
+    b = 4e-10
+    x = np.linspace(-5e-3, 5e-3, 11)
+    biased = model.replace(bias=b)
+    expected = force(model, x) + b / np.abs(x + 0.01) ** 4 + b / np.abs(x - 0.01) ** 4
+    np.testing.assert_allclose(force(biased, x), expected, rtol=1e-13, atol=1e-15)
+    assert np.all(force(biased, x) > force(model, x))  # positive bias pushes towards +x
+
+
+def test_x_to_minus_x_symmetry(model: Model) -> None:
+    x = np.linspace(0, 6e-3, 31)
+    np.testing.assert_allclose(force(model, -x), -force(model, x), rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(potential(model, -x), potential(model, x), rtol=1e-12, atol=1e-18)
+
+
+def test_critical_ratio_general_alpha() -> None:
+    # Det(0) = k - 2 alpha c/x0^(alpha+1) vanishes at c/k = x0^(alpha+1)/(2 alpha)
+    for alpha in (2.0, 3.5, 4.0, 6.0):
+        ck = critical_ratio(0.01, alpha)
+        m = symmetric_model(ck * 100.0, 100.0, 0.01, alpha=alpha)
+        assert abs(determinant(m, 0.0)) <= 1e-12 * 100
+    assert critical_ratio(0.01) == pytest.approx(0.01**5 / 8, rel=1e-15)
