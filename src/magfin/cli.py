@@ -264,6 +264,22 @@ def simulate_cmd(design: Design, model: Model, x0: float, v0: float, t_end: floa
         print_table("magfin simulate", rows)
 
 
+@cli.command()
+@click.argument("name")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path),
+              default=Path("."), show_default=True, help="Folder for NAME.png and NAME.svg.")
+@with_model
+def figure(design: Design, model: Model, name: str, out_dir: Path) -> None:
+    """Draw one of the paper's figures (fig2, fig5, ...) as PNG and SVG."""
+    from magfin.figures import FIGURES, write_figure
+
+    if name not in FIGURES:
+        raise MagfinError("NAME", name, "one of " + ", ".join(sorted(FIGURES)))
+    fig = FIGURES[name](design, model)
+    for p in write_figure(fig, out_dir, name):
+        click.echo(str(p))
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI, turning every user error into one line and exit status 2."""
     try:

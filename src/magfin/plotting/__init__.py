@@ -1,0 +1,2 @@
+"""Plotting: one function per figure. Each takes computed results and returns a Figure; none
+computes anything itself."""

@@ -1,0 +1,59 @@
+"""One consistent style for every figure: sizes of a paper column/page, fonts, colours, units."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+#: Widths (inches) of one column and of a full page of a two-column paper.
+COLUMN = 3.5
+PAGE = 7.2
+
+#: Colours of the three initial conditions / ratios / cases shown side by side in a figure.
+CYCLE = ("#1b6ca8", "#d1495b", "#2e933c", "#edae49", "#66499e")
+REFERENCE = "0.25"
+SADDLE = "#d1495b"
+CENTER = "#1b6ca8"
+
+RC: dict[str, Any] = {
+    "font.size": 8,
+    "axes.labelsize": 8,
+    "axes.titlesize": 8,
+    "legend.fontsize": 7,
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "lines.linewidth": 1.0,
+    "axes.linewidth": 0.6,
+    "axes.grid": True,
+    "grid.linewidth": 0.4,
+    "grid.alpha": 0.35,
+    "savefig.dpi": 300,
+    "figure.dpi": 150,
+    "svg.fonttype": "none",
+    "axes.prop_cycle": matplotlib.cycler(color=list(CYCLE)),
+}
+
+
+@contextmanager
+def style() -> Iterator[None]:
+    """Apply magfin's style inside a ``with`` block (no global state changed after it)."""
+    with plt.rc_context(RC):
+        yield
+
+
+def new_figure(width: float = PAGE, height: float = 3.0, **kw: Any) -> Figure:
+    """A Figure of the given size (inches) in magfin's style; not registered with pyplot."""
+    with style():
+        fig = Figure(figsize=(width, height), layout="constrained", **kw)
+    return fig
+
+
+MM = 1e3  # metres -> millimetres for axes
