@@ -39,3 +39,13 @@ def write_figure(fig: Figure, out_dir: Path, name: str) -> list[Path]:
             fig.savefig(p)
             paths.append(p)
     return paths
+
+
+@register("fig1")
+def fig1(design: Design, model: Model) -> Figure:
+    """The set-up drawn from the design: beam, supports, fin magnet, fixed magnets and coils."""
+    from magfin.equilibria import analyse
+    from magfin.plotting.fig1 import plot_schematic
+    from magfin.schematic import schematic
+
+    return plot_schematic(schematic(design, model, analyse(model)))
