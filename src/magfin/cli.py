@@ -51,7 +51,8 @@ def model_options(f: F) -> F:
                      help="Magnet constant per unit mass C/m of both magnets (N m^4 kg^-1)."),
         click.option("--c1", type=float, default=None, help="c of the magnet at x1 (left)."),
         click.option("--c2", type=float, default=None, help="c of the magnet at x2 (right)."),
-        click.option("--x0", type=float, default=None, help="Magnets at -x0 and +x0 (m)."),
+        click.option("--x0", "magnets_x0", type=float, default=None,
+                     help="Magnets at -x0 and +x0 (m)."),
         click.option("--x1", type=float, default=None, help="Position of the left magnet (m)."),
         click.option("--x2", type=float, default=None, help="Position of the right magnet (m)."),
         click.option("--alpha", type=float, default=None, help="Force-law exponent (> 1)."),
@@ -133,12 +134,13 @@ def _nonneg(name: str, v: float | None) -> float:
 
 def with_model(f: F) -> F:
     """Decorator: replace the model options by ``design`` and ``model`` keyword arguments."""
-    keys = ("design_file", "k", "c", "c1", "c2", "x0", "x1", "x2", "alpha", "gamma",
+    keys = ("design_file", "k", "c", "c1", "c2", "magnets_x0", "x1", "x2", "alpha", "gamma",
             "damping_ratio", "bias")
 
     @functools.wraps(f)
     def wrapper(**kw: Any) -> Any:
         over = {k: kw.pop(k) for k in keys}
+        over["x0"] = over.pop("magnets_x0")
         design, model = resolve(**over)
         return f(design=design, model=model, **kw)
 

@@ -1,8 +1,8 @@
 """The paper's figures by name: each entry computes its data and hands it to a plot function.
 
-``FIGURES[name](design, model)`` returns a matplotlib Figure; :func:`write_figure` saves it as PNG and SVG.
-Computation lives in the analysis modules, drawing in :mod:`magfin.plotting`; this module only
-connects them.
+``FIGURES[name](design, model)`` returns a matplotlib Figure; :func:`write_figure` saves it as
+PNG and SVG. Computation lives in the analysis modules, drawing in :mod:`magfin.plotting`; this
+module only connects them.
 """
 
 from __future__ import annotations

@@ -1,0 +1,5 @@
+"""``python -m magfin``: the CLI."""
+
+from magfin.cli import main
+
+main()

@@ -1,0 +1,142 @@
+"""The CLI: JSON shapes, and every bad input of issue 2 as one line on stderr with exit status 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from magfin.cli import main
+
+
+def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    with pytest.raises(SystemExit) as info:
+        main(args)
+    out, err = capsys.readouterr()
+    return int(info.value.code or 0), out, err
+
+
+def test_params_json(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["params", "--json"], capsys)
+    d = json.loads(out)
+    assert code == 0
+    for key in ("C", "K", "mass", "c", "x", "alpha", "k", "gamma", "damping_ratio",
+                "critical_c_over_k"):
+        assert key in d
+    assert d["critical_c_over_k"] == pytest.approx(1e-10 / 8, rel=1e-12)  # x0^5/8, x0 = 1 cm
+    assert d["k"] == pytest.approx(439.3, rel=2e-4)
+
+
+def test_overrides(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["params", "--json", "--k", "500", "--c1", "1e-9", "--x2", "0.012",
+                        "--damping-ratio", "0.5"], capsys)
+    d = json.loads(out)
+    assert code == 0 and d["k"] == 500 and d["c"][0] == 1e-9 and d["x"] == [-0.01, 0.012]
+    assert d["gamma"] == pytest.approx(500**0.5, rel=1e-14)  # 2 * 0.5 * sqrt(k)
+    assert d["critical_c_over_k"] is None  # only defined for magnets at +-x0
+
+
+def test_equilibria_json(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["equilibria", "--json"], capsys)
+    assert code == 0
+    eq = json.loads(out)["equilibria"]
+    assert [e["kind"] for e in eq] == ["saddle", "center", "saddle"]
+    assert [e["x"] for e in eq] == sorted(e["x"] for e in eq)
+    assert len(eq[1]["eigenvalues"]) == 2 and len(eq[1]["eigenvalues"][0]) == 2
+
+
+def test_no_center_is_reported(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(["equilibria", "--json", "--c", "1e-8"], capsys)
+    d = json.loads(out)
+    assert code == 0 and d["center"] is None and [e["kind"] for e in d["equilibria"]] == ["saddle"]
+
+
+def test_simulate_json_and_csv(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    code, out, _ = run(["simulate", "--initial-position", "0.002", "--t-end", "1", "--json",
+                        "--samples", "101"], capsys)
+    d = json.loads(out)
+    assert code == 0 and len(d["t"]) == 101 and d["event"] is None
+    assert set(d) >= {"t", "x", "v", "energy", "event"}
+    code, out, _ = run(["simulate", "--initial-position", "0.005", "--t-end", "5", "--json"],
+                       capsys)
+    d = json.loads(out)
+    assert d["event"]["kind"] == "contact" and d["event"]["x"] == pytest.approx(0.007)
+    csv = tmp_path / "run.csv"
+    code, _, _ = run(["simulate", "--initial-position", "0.002", "--t-end", "1", "--csv",
+                      str(csv)], capsys)
+    assert code == 0 and csv.read_text().startswith("t_s,x_m")
+
+
+BAD = [
+    (["params", "--design", "missing.toml"], "--design"),
+    (["params", "--k", "-1"], "k"),
+    (["params", "--k", "0"], "k"),
+    (["params", "--k", "nan"], "--k"),
+    (["params", "--c", "inf"], "--c"),
+    (["params", "--x0", "-0.01"], "--x0"),
+    (["params", "--x0", "0"], "--x0"),
+    (["params", "--x1", "0.01"], "--x1"),
+    (["params", "--alpha", "1"], "--alpha"),
+    (["params", "--gamma", "1", "--damping-ratio", "0.1"], "--gamma/--damping-ratio"),
+    (["params", "--gamma", "-1"], "--gamma"),
+    (["params", "--damping-ratio", "-0.2"], "--damping-ratio"),
+    (["params", "--k", "abc"], "--k"),
+    (["params", "--unknown"], "--unknown"),
+    (["simulate", "--initial-position", "0.01", "--t-end", "1"], "initial position"),
+    (["simulate", "--initial-position", "0.02", "--t-end", "1"], "initial position"),
+    (["simulate", "--initial-position", "0.001", "--t-end", "0"], "t-end"),
+    (["simulate", "--initial-position", "0.001", "--t-end", "-2"], "t-end"),
+    (["simulate", "--t-end", "1"], "initial-position"),
+    (["figure", "fig99"], "NAME"),
+]
+
+
+@pytest.mark.parametrize(("args", "needle"), BAD)
+def test_bad_input_one_line_exit_2(args: list[str], needle: str,
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(args, capsys)
+    assert code == 2
+    assert out == ""
+    assert len(err.strip().splitlines()) == 1 and needle in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(("toml", "needle"), [
+    ("mass = -1\n[[magnets]]\nposition=-0.01\nC=1e-10\n[[magnets]]\nposition=0.01\nC=1e-10\n",
+     "mass"),
+    ("mass = 0.08\nmystery = 3\n", "mystery"),
+    ("mass = = 3\n", "valid TOML"),
+    ("[[magnets]]\nposition=-0.01\nC=1e-10\n[[magnets]]\nposition=-0.02\nC=1e-10\n", "x"),
+    ("[[magnets]]\nposition=-0.01\nC=1e-10\n[[magnets]]\nposition=0.01\nC=1e-10\n"
+     "[fin]\nstiffness = 0\n", "fin.stiffness"),
+    ("[[magnets]]\nposition=-0.01\nC=1e-10\n[[magnets]]\nposition=0.01\nC=1e-10\n"
+     "[damping]\ndamping_ratio = 0.1\ngamma = 2\n", "damping"),
+    ("[[magnets]]\nposition=-0.01\nC=1e-10\n[[magnets]]\nposition=0.01\nC=1e-10\n"
+     "mass = 'heavy'\n", "mass"),
+    ("[[magnets]]\nposition=-0.01\nC=nan\n[[magnets]]\nposition=0.01\nC=1e-10\n", "magnets.C"),
+    ("[[magnets]]\nposition=-0.002\nC=1e-10\n[[magnets]]\nposition=0.01\nC=1e-10\n",
+     "magnets.position"),
+])
+def test_bad_design_files(toml: str, needle: str, tmp_path: Path,
+                          capsys: pytest.CaptureFixture[str]) -> None:
+    f = tmp_path / "d.toml"
+    f.write_text(toml)
+    code, out, err = run(["params", "--design", str(f)], capsys)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and needle in err
+
+
+def test_console_script_runs() -> None:
+    # the installed entry point, in a fresh interpreter: exit status and one-line error survive
+    r = subprocess.run([sys.executable, "-m", "magfin", "params", "--k", "-3"],
+                       capture_output=True, text=True, check=False)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "k" in r.stderr
+
+
+def test_help_everywhere(capsys: pytest.CaptureFixture[str]) -> None:
+    for cmd in (["--help"], ["params", "--help"], ["equilibria", "--help"],
+                ["simulate", "--help"], ["figure", "--help"]):
+        code, out, _ = run(cmd, capsys)
+        assert code == 0 and "Usage" in out

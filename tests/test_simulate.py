@@ -1,0 +1,85 @@
+"""The simulator: energy conservation, small-amplitude period, contact and escape events."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from magfin.errors import MagfinError
+from magfin.model import Model, determinant
+from magfin.simulate import simulate, simulate_batch
+
+
+def test_energy_drift_undamped_20s(model: Model) -> None:
+    # issue 2: relative drift <= 1e-9 over 20 s for the paper's design (DOP853, rtol 1e-12)
+    run = simulate(model, 3e-3, 0.0, 20.0)
+    drift = np.max(np.abs(run.energy - run.energy[0])) / abs(run.energy[0])
+    assert drift <= 1e-9
+    assert run.event is None
+
+
+def _period_from_crossings(t: np.ndarray, v: np.ndarray) -> float:
+    # downward zero crossings of v (turning points at max x), linearly refined
+    i = np.nonzero((v[:-1] > 0) & (v[1:] <= 0))[0]
+    tc = t[i] - v[i] * (t[i + 1] - t[i]) / (v[i + 1] - v[i])
+    return float(np.mean(np.diff(tc)))
+
+
+def test_small_amplitude_period(model: Model) -> None:
+    # T -> 2 pi/sqrt(Det(0)) as A -> 0; at A = 10 um the amplitude correction is ~(A/x_s)^2 ~ 1e-5
+    # relative (Lindstedt), and linear refinement on 4000 samples/period errs by < 1e-6
+    w0 = np.sqrt(float(determinant(model, 0.0)))
+    run = simulate(model, 1e-5, 0.0, 10 * 2 * np.pi / w0, n_samples=40001)
+    assert _period_from_crossings(run.t, run.v) == pytest.approx(2 * np.pi / w0, rel=2e-5)
+    assert w0 / (2 * np.pi) == pytest.approx(2.28, abs=0.005)  # paper README: 2.28 Hz
+
+
+def test_damped_energy_decays(model: Model) -> None:
+    run = simulate(model.replace(gamma=2.0), 3e-3, 0.0, 5.0)
+    assert np.all(np.diff(run.energy) <= 1e-15)  # dE/dt = -gamma v^2 <= 0
+
+
+def test_escape_then_contact(model: Model) -> None:
+    # released just beyond the saddle (3.484 mm) the fin falls onto the right magnet: the run stops
+    # at the contact distance (3 mm from the magnet at 10 mm, i.e. x = 7 mm) without NaN
+    run = simulate(model, 3.6e-3, 0.0, 5.0, contact_distance=3e-3)
+    assert [e.kind for e in run.events] == ["contact"]  # starts outside the well: no crossing
+    assert run.contact is not None and run.contact.x == pytest.approx(7e-3, abs=1e-12)
+    assert np.all(np.isfinite(run.x)) and run.t[-1] == pytest.approx(run.contact.t)
+    kicked = simulate(model, 0.0, 0.05, 5.0)  # kinetic energy 1.25e-3 J/kg > barrier 7e-4
+    assert [e.kind for e in kicked.events] == ["escape", "contact"]
+    assert kicked.events[0].x == pytest.approx(3.4839e-3, rel=1e-4)
+
+
+def test_symmetry_of_trajectories(model: Model) -> None:
+    a = simulate(model, 2e-3, 0.0, 2.0, n_samples=501)
+    b = simulate(model, -2e-3, 0.0, 2.0, n_samples=501)
+    np.testing.assert_allclose(a.x, -b.x, atol=1e-12)  # tolerance: 1e-12 rtol on 2 mm amplitude
+
+
+def test_batch_matches_accurate_solver(model: Model) -> None:
+    x0 = np.array([-3e-3, 1e-3, 2.5e-3])
+    batch = simulate_batch(model, x0, 0.0, 2.0, record_every=10)
+    for j, xi in enumerate(x0):
+        ref = simulate(model, float(xi), 0.0, 2.0, t_eval=batch.t)
+        # RK4 with 1000 steps per linear period: global error ~ (h w)^4 w t ~ 1e-9 of amplitude;
+        # 1e-8 m leaves room for the slower, larger orbit at 3 mm
+        np.testing.assert_allclose(batch.x[:, j], ref.x, atol=1e-8)
+
+
+def test_batch_contact_freezes(model: Model) -> None:
+    batch = simulate_batch(model, np.array([1e-3, 3.7e-3]), 0.0, 2.0)
+    assert np.isinf(batch.contact_time[0]) and 0 < batch.contact_time[1] < 2.0
+    assert np.all(np.isfinite(batch.x)) and batch.x[-1, 1] >= 7e-3 - 1e-12
+
+
+@pytest.mark.parametrize(("kw", "param"), [({"x0": 0.0101}, "initial position"),
+                                           ({"x0": 0.008}, "initial position"),
+                                           ({"x0": float("nan")}, "initial position"),
+                                           ({"t_end": 0.0}, "t-end"),
+                                           ({"t_end": -1.0}, "t-end")])
+def test_bad_runs(model: Model, kw: dict[str, float], param: str) -> None:
+    args = {"x0": 1e-3, "t_end": 1.0, **kw}
+    with pytest.raises(MagfinError) as info:
+        simulate(model, args["x0"], 0.0, args["t_end"])
+    assert info.value.parameter == param
