@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+from cycler import cycler
 from matplotlib.figure import Figure
 
 #: Widths (inches) of one column and of a full page of a two-column paper.
@@ -38,14 +39,14 @@ RC: dict[str, Any] = {
     "savefig.dpi": 300,
     "figure.dpi": 150,
     "svg.fonttype": "none",
-    "axes.prop_cycle": matplotlib.cycler(color=list(CYCLE)),
+    "axes.prop_cycle": cycler(color=list(CYCLE)),
 }
 
 
 @contextmanager
 def style() -> Iterator[None]:
     """Apply magfin's style inside a ``with`` block (no global state changed after it)."""
-    with plt.rc_context(RC):
+    with plt.rc_context(RC):  # type: ignore[arg-type]
         yield
 
 
