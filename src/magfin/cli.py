@@ -282,6 +282,62 @@ def figure(design: Design, model: Model, name: str, out_dir: Path) -> None:
         click.echo(str(p))
 
 
+@cli.command()
+@click.option("--design", "design_file", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="Design TOML file (default: the paper's design).")
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("results"),
+              show_default=True, help="Folder to create for the report.")
+@click.option("--force", is_flag=True,
+              help="Replace OUT if it holds an earlier report (otherwise refuse).")
+def reproduce(design_file: Path | None, out_dir: Path, force: bool) -> None:
+    """Every figure and table of the paper, and a report beside the paper's numbers.
+
+    Writes fig1..fig6 (PNG, SVG), the tables (CSV, JSON), report.md and a self-contained
+    report.html into OUT, all at once at the end.
+    """
+    import signal
+
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from magfin.report import check_target
+    from magfin.report import reproduce as run_reproduce
+
+    design = paper_design() if design_file is None else load_design(design_file)
+    check_target(out_dir, force=force)
+
+    def terminate(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    # SIGTERM ends the run like Ctrl-C, so the temporary folder is removed too.
+    previous = signal.signal(signal.SIGTERM, terminate)
+    err = Console(stderr=True)
+    try:
+        with Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
+                      console=err, transient=True) as bar:
+            task = bar.add_task("magfin reproduce", total=None)
+
+            def step(label: str, i: int, n: int) -> None:
+                bar.update(task, description=f"[{i + 1}/{n}] {label}", completed=i, total=n)
+
+            result = run_reproduce(design, out_dir, force=force, on_step=step)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    con = Console()
+    con.print(f"magfin reproduce: design '{design.name}' -> {result.out} "
+              f"({result.seconds:.1f} s)")
+    for notice in result.notices:
+        con.print(f"  note: {notice}")
+    left = {n: r for n, r in result.figures.items() if r is not None}
+    con.print(f"  figures: {', '.join(n for n in result.figures if n not in left)} "
+              "(PNG and SVG)")
+    for n, r in left.items():
+        con.print(f"  left out: {n}: {r}")
+    con.print(f"  report: {result.out / 'report.html'} and {result.out / 'report.md'}")
+    tables = sorted(f for f in result.files if f.endswith(".csv"))
+    con.print(f"  tables: {', '.join(tables)} (and .json)")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI, turning every user error into one line and exit status 2."""
     try:

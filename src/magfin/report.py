@@ -1,0 +1,382 @@
+"""``magfin reproduce``: every figure and table of the paper for a design, and a report beside it.
+
+:func:`reproduce` runs the analyses on a design, writes Figs. 1-6 (PNG and SVG), the tables (CSV
+and JSON) and ``report.md`` / ``report.html``, which put each of the paper's numbers beside
+magfin's with the relative difference and list every value the paper leaves open with the one
+magfin chose. Everything is written into a hidden temporary folder next to the target and moved
+into place at the end, so an interrupted or failed run never leaves a half-written report, and an
+existing report is only replaced when asked to.
+
+A design without a center, or whose reference amplitude lies beyond its saddles, still gets a
+report: it says so at the top, and leaves out (and names) the figures and tables that need an
+orbit.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import shutil
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from magfin.design import Design, design_to_toml
+from magfin.equilibria import EquilibriumAnalysis, analyse, symmetric_summary
+from magfin.errors import MagfinError
+from magfin.figures import FIGURES, write_figure
+from magfin.model import Model
+from magfin.report_doc import (
+    Block,
+    Bullets,
+    FigureBlock,
+    Heading,
+    Para,
+    TableBlock,
+    to_html,
+    to_markdown,
+)
+from magfin.report_tables import (
+    COMPARISON_HEADER,
+    Assumption,
+    Comparison,
+    design_assumptions,
+    key_numbers,
+    rows_to_csv,
+    table1,
+    to_json,
+)
+from magfin.schematic import TAIL_FRACTION
+
+PAPER = ('J. P. Carbajal and N. Kuppuswamy, "Magneto-mechanical actuation model for fin-based '
+         'locomotion"')
+
+#: The file every report carries; ``--force`` only replaces a folder that has it (or is empty),
+#: so that a mistyped ``--out`` cannot delete unrelated files.
+SUMMARY = "summary.json"
+
+StepCallback = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One of the paper's figures: its caption, and what a design needs for it to make sense."""
+
+    name: str
+    title: str
+    caption: str
+    needs_center: bool = False
+    needs_amplitude: bool = False
+
+
+FIGURE_SPECS = (
+    FigureSpec("fig1", "Set-up", "Schematic of the system described by equations (1). A beam is "
+               "used to model the fin and it is simply supported at two points. The actuation is "
+               "done by means of a combination of permanent magnets and solenoids."),
+    FigureSpec("fig2", "Fixed-point polynomial and phase portraits", "Plot of the polynomial "
+               "defined in (fppoly3) for different values of c/k. The star symbols mark the "
+               "position of the fixed points. The phase portraits to the right show that the "
+               "saddle-nodes define a limit for the amplitude of the orbits."),
+    FigureSpec("fig3", "Undamped trajectories", "Trajectories in phase space and time series for "
+               "the undamped system starting from three different initial condition. The "
+               "frequency of the signal decreases with the amplitude due to the interaction of "
+               "the magnets.", needs_center=True),
+    FigureSpec("fig4", "Natural frequency against amplitude", "Variation of the natural frequency "
+               "with the amplitude of the oscillations. The power spectrum of the orbits is "
+               "plotted, the behavior of the main component is shown in detail in the inset.",
+               needs_center=True),
+    FigureSpec("fig5", "Moving the center and the saddles", "Control of the position of the "
+               "center and saddles. The center moves symmetrically around the origin for "
+               "differences Delta c between the magnetic constants. The maximum amplitude is also "
+               "compromised, because the saddle on the side of the stronger magnet come closer to "
+               "the center."),
+    FigureSpec("fig6", "Actuated system", "Trajectory in phase space of the actuated system for "
+               "three different initial conditions close to the desired amplitude. On top the "
+               "results without damping and below them, with damping ratio of Q = 0.5, which "
+               "gives an unfeasible solenoid. The reference trajectory is dashed.",
+               needs_center=True, needs_amplitude=True),
+)
+
+
+@dataclass
+class _Run:
+    """What a reproduction has computed and written so far (mutable while it runs)."""
+
+    design: Design
+    model: Model
+    analysis: EquilibriumAnalysis
+    folder: Path
+    files: dict[str, str] = field(default_factory=dict)
+    figures: dict[str, str | None] = field(default_factory=dict)
+    notices: list[str] = field(default_factory=list)
+    sections: dict[str, list[Block]] = field(default_factory=dict)
+    assumptions: list[Assumption] = field(default_factory=list)
+    turns: dict[float, float] | None = None
+    amplitude_problem: str | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def write(self, name: str, text: str, what: str) -> None:
+        (self.folder / name).write_text(text, encoding="utf-8")
+        self.files[name] = what
+
+    def table(self, stem: str, rows: list[dict[str, Any]], what: str) -> None:
+        """Write ``stem.csv`` and ``stem.json`` (a list of row objects)."""
+        self.write(f"{stem}.csv", rows_to_csv(rows), what + " (CSV)")
+        self.write(f"{stem}.json", to_json(rows), what + " (JSON)")
+
+
+@dataclass(frozen=True)
+class ReproduceResult:
+    """Where a reproduction put everything.
+
+    Attributes
+    ----------
+    out
+        The report folder.
+    files
+        File name -> what it holds.
+    figures
+        Figure name -> None if drawn, else why it was left out.
+    notices
+        Plain statements about the design the report leads with (no center, ...).
+    seconds
+        Wall time of the run (s).
+    """
+
+    out: Path
+    files: dict[str, str]
+    figures: dict[str, str | None]
+    notices: tuple[str, ...]
+    seconds: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"out": str(self.out), "files": self.files, "figures": self.figures,
+                "notices": list(self.notices), "seconds": self.seconds}
+
+
+def _version() -> str:
+    try:
+        return importlib.metadata.version("magfin")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def check_target(out: Path, *, force: bool) -> None:
+    """Refuse to write into ``out`` unless it is new, or ``force`` and it is an old report.
+
+    Raises
+    ------
+    MagfinError
+        Naming ``--out``: it exists (use ``--force``), is a file, or is a folder that is not a
+        magfin report.
+    """
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise MagfinError("--out", str(out), "a folder path (a file of that name exists)")
+    if not force:
+        raise MagfinError("--out", str(out), "a folder that does not exist yet; it exists: use "
+                          "--force to replace it")
+    if any(out.iterdir()) and not (out / SUMMARY).is_file():
+        raise MagfinError("--out", str(out), f"a new folder or an earlier report (with {SUMMARY});"
+                          " this folder holds other files, so --force will not replace it")
+
+
+def _status(run: _Run) -> None:
+    """The plain statements that open the report."""
+    an, model = run.analysis, run.model
+    sym = symmetric_summary(model)
+    if an.center is None:
+        ratio = ""
+        if sym is not None:
+            ratio = (f" (c/k = {sym['c_over_k']:.4g} m^5, at or above the critical ratio "
+                     f"{sym['critical_c_over_k']:.4g} m^5)")
+        run.notices.append(
+            f"This design has no center{ratio}: there is no bounded natural oscillation, and the "
+            "fin magnet snaps onto a fixed magnet from any displacement. The figures and tables "
+            "that need an orbit (Figs. 3, 4 and 6, the backbone, the closed loop and the coil "
+            "sizing) are left out.")
+    if run.amplitude_problem is not None:
+        run.notices.append(run.amplitude_problem)
+
+
+def _figure(run: _Run, spec: FigureSpec) -> None:
+    reason = None
+    if spec.needs_center and run.analysis.center is None:
+        reason = "the design has no center, so there is no orbit to draw"
+    elif spec.needs_amplitude and run.amplitude_problem is not None:
+        reason = run.amplitude_problem
+    elif spec.name not in FIGURES:
+        reason = "its maker is not part of this magfin build"
+    if reason is None:
+        try:
+            fig = FIGURES[spec.name](run.design, run.model)
+        except MagfinError as exc:
+            reason = f"it does not apply to this design ({exc})"
+        else:
+            for p in write_figure(fig, run.folder, spec.name):
+                run.files[p.name] = f"Fig. {spec.name[3:]}: {spec.title}"
+    run.figures[spec.name] = reason
+
+
+def _tables(run: _Run) -> None:
+    t1 = table1(run.design, run.model)
+    run.table("table1", [r.to_dict() for r in t1], "Table 1 from the physical parts, beside the "
+              "paper's")
+    run.sections["table1"] = [TableBlock(COMPARISON_HEADER, tuple(r.cells() for r in t1),
+                                         "Table 1 of the paper, recomputed", "table1.csv")]
+    run.write("equilibria.json", to_json(run.analysis.to_dict()),
+              "fixed points, kinds, eigenvalues, barrier (JSON)")
+    run.write("design.toml", design_to_toml(run.design), "the design this report is about")
+
+
+def _key_numbers(run: _Run) -> list[Comparison]:
+    rows = list(key_numbers(run.model, run.analysis, run.turns))
+    run.table("key_numbers", [r.to_dict() for r in rows], "the paper's results beside magfin's")
+    return rows
+
+
+def _assumptions(run: _Run) -> None:
+    run.assumptions[:0] = design_assumptions(run.design)
+    run.assumptions.append(Assumption("length of the thrust section drawn in Fig. 1 (not "
+                                      "modelled)", f"{TAIL_FRACTION:g} L",
+                                      "magfin.schematic.TAIL_FRACTION"))
+    run.table("assumptions", [a.to_dict() for a in run.assumptions],
+              "values the paper leaves open and magfin's choice")
+
+
+def _document(run: _Run, keys: list[Comparison], seconds: float) -> list[Block]:
+    d = run.design
+    blocks: list[Block] = [
+        Heading(f"magfin reproduction: {d.name}", 1),
+        Para(f"Every figure and number of {PAPER}, recomputed by magfin {_version()} from the "
+             f"design '{d.name}' (design.toml in this folder). SI units inside; mm, Hz and s in "
+             "the tables and figures."),
+    ]
+    blocks.extend(Para(n, note=True) for n in run.notices)
+    drawn = [n for n, r in run.figures.items() if r is None]
+    left = [f"{n} ({r})" for n, r in run.figures.items() if r is not None]
+    summary = [f"Figures drawn: {', '.join(drawn) or 'none'}."]
+    if left:
+        summary.append("Figures left out: " + "; ".join(left) + ".")
+    by_key = {k.key: k for k in keys}
+    for key in ("saddle_left", "saddle_right", "small_amplitude_frequency"):
+        k = by_key[key]
+        summary.append(f"{k.quantity}: " + ("none" if k.magfin is None else
+                                            f"{k.magfin * k.scale:.4g} {k.display_unit or k.unit}")
+                       + f" (paper: {k.paper_text}).")
+    blocks += [Heading("Summary"), Bullets(tuple(summary))]
+    blocks += [Heading("Table 1: parameters from the physical parts"), *run.sections["table1"]]
+    blocks += [Heading("The paper's results beside magfin's"),
+               TableBlock(COMPARISON_HEADER, tuple(k.cells() for k in keys),
+                          "Key numbers", "key_numbers.csv")]
+    blocks.append(Heading("Figures"))
+    for spec in FIGURE_SPECS:
+        blocks.append(Heading(f"Fig. {spec.name[3:]}: {spec.title}", 3))
+        reason = run.figures[spec.name]
+        if reason is None:
+            blocks.append(FigureBlock(spec.name, f"Paper: {spec.caption}"))
+        else:
+            blocks.append(Para(f"Not drawn: {reason}.", note=True))
+    for name in ("backbone", "control", "solenoid"):
+        blocks.extend(run.sections.get(name, []))
+    blocks += [Heading("Assumptions: what the paper leaves open"),
+               Para("The paper does not state these values; magfin uses the ones below. Each is "
+                    "read from the code or design that uses it, named in the last column."),
+               TableBlock(("item", "value", "where it is set"),
+                          tuple((a.item, a.value, a.source) for a in run.assumptions), "",
+                          "assumptions.csv")]
+    files = sorted([*run.files, "report.md", "report.html", SUMMARY])
+    what = {**run.files, "report.md": "this report (Markdown)",
+            "report.html": "this report, self-contained (HTML)",
+            SUMMARY: "what was written and left out, timings (JSON)"}
+    blocks += [Heading("Files"), TableBlock(("file", "content"),
+                                            tuple((f, what[f]) for f in files))]
+    steps = ", ".join(f"{k} {v:.1f} s" for k, v in run.timings.items())
+    blocks += [Heading("How this report was made"),
+               Para(f"magfin reproduce{'' if d.name == 'paper' else ' --design FILE'} --out DIR; "
+                    f"{seconds:.1f} s in all ({steps}).")]
+    return blocks
+
+
+def reproduce(design: Design, out: Path, *, force: bool = False,
+              on_step: StepCallback | None = None) -> ReproduceResult:
+    """Reproduce the paper for ``design`` into the folder ``out``.
+
+    Parameters
+    ----------
+    design
+        The design (validated).
+    out
+        Target folder; must not exist, unless ``force`` and it holds an earlier report.
+    force
+        Replace an earlier report in ``out``.
+    on_step
+        Called as ``on_step(label, index, total)`` before each step (progress display).
+
+    Returns
+    -------
+    ReproduceResult
+
+    Raises
+    ------
+    MagfinError
+        If ``out`` may not be written (see :func:`check_target`).
+    """
+    start = time.perf_counter()
+    out = Path(out)
+    check_target(out, force=force)
+    model = design.model()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    try:
+        run = _Run(design, model, analyse(model.replace(gamma=0.0)), tmp)
+        steps: list[tuple[str, Callable[[], Any]]] = [
+            ("Table 1 and fixed points", lambda: _tables(run)),
+            *[(f"Fig. {s.name[3:]}: {s.title}", lambda s=s: _figure(run, s))
+              for s in FIGURE_SPECS],
+            ("assumptions", lambda: _assumptions(run)),
+        ]
+        for i, (label, fn) in enumerate(steps):
+            if on_step is not None:
+                on_step(label, i, len(steps) + 1)
+            t0 = time.perf_counter()
+            fn()
+            run.timings[label] = time.perf_counter() - t0
+        if on_step is not None:
+            on_step("report", len(steps), len(steps) + 1)
+        _status(run)
+        keys = _key_numbers(run)
+        seconds = time.perf_counter() - start
+        blocks = _document(run, keys, seconds)
+        run.write("report.md", to_markdown(blocks), "this report (Markdown)")
+        run.write("report.html", to_html(blocks, tmp, f"magfin reproduction: {design.name}"),
+                  "this report, self-contained (HTML)")
+        result = ReproduceResult(out, dict(sorted(run.files.items())), run.figures,
+                                 tuple(run.notices), seconds)
+        (tmp / SUMMARY).write_text(to_json({"magfin": _version(), "design": design.name,
+                                            **result.to_dict(), "timings": run.timings}),
+                                   encoding="utf-8")
+        _move_into_place(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return result
+
+
+def _move_into_place(tmp: Path, out: Path) -> None:
+    """Rename ``tmp`` to ``out``, replacing an earlier report only once the new one is complete."""
+    if not out.exists():
+        tmp.rename(out)
+        return
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+    old.rmdir()
+    out.rename(old)
+    try:
+        tmp.rename(out)
+    except BaseException:
+        old.rename(out)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
