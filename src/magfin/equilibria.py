@@ -290,6 +290,9 @@ def _separatrix_limits(model: Model, xc: float, low: FixedPoint, sl: FixedPoint 
         if g(far) < 0:  # energy never reaches the separatrix's on this side before `far`
             out.append(far - xc)
             continue
+        if g(xc) >= 0:  # barrier at rounding level: center and saddle about to merge
+            out.append(0.0)
+            continue
         out.append(brentq(g, xc, far, xtol=1e-300, rtol=4 * np.finfo(float).eps) - xc)
     return out[0], out[1]
 
@@ -326,6 +329,7 @@ class Branches:
         Swept values (units of the parameter).
     centers, saddles_left, saddles_right
         Position (m) of the center and of its bounding saddles at each value; NaN where absent.
+        Where the center is gone, the saddles left on either side of its last position.
     annihilation
         First swept value at which the center is gone (it met a saddle), or None.
     """
@@ -349,13 +353,19 @@ def branches(models: list[Model], parameter: np.ndarray) -> Branches:
     n = len(models)
     cen, sl, sr = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
     ann = None
+    last_center = 0.0
     for i, m in enumerate(models):
         an = analyse(m)
         if an.center is None:
             if ann is None and i > 0:
                 ann = float(parameter[i])
+            # the saddles that outlive the center, on either side of where it was
+            left = [p.x for p in an.points if p.kind == "saddle" and p.x < last_center]
+            right = [p.x for p in an.points if p.kind == "saddle" and p.x > last_center]
+            sl[i] = max(left) if left else np.nan
+            sr[i] = min(right) if right else np.nan
             continue
-        cen[i] = an.center.x
+        cen[i] = last_center = an.center.x
         sl[i] = an.saddle_left.x if an.saddle_left else np.nan
         sr[i] = an.saddle_right.x if an.saddle_right else np.nan
     return Branches(np.asarray(parameter, dtype=float), cen, sl, sr, ann)

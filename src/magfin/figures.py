@@ -39,3 +39,25 @@ def write_figure(fig: Figure, out_dir: Path, name: str) -> list[Path]:
             fig.savefig(p)
             paths.append(p)
     return paths
+
+
+@register("fig2")
+def make_fig2(design: Design, model: Model) -> Figure:
+    """The fixed-point polynomial and phase portraits for three c/k (symmetric designs)."""
+    from magfin.errors import MagfinError
+    from magfin.plotting.fig2 import plot_fig2
+    from magfin.portraits import fig2_data
+
+    if not model.is_symmetric or model.alpha != 4:
+        raise MagfinError("design", design.name, "a symmetric design with alpha = 4 for fig2 "
+                          "(eq. fppoly3 is defined for it)")
+    return plot_fig2(fig2_data(model))
+
+
+@register("fig5")
+def make_fig5(design: Design, model: Model) -> Figure:
+    """Center and saddles against Delta c and against a constant solenoid bias."""
+    from magfin.plotting.fig5 import plot_fig5
+    from magfin.portraits import fig5_data
+
+    return plot_fig5(fig5_data(model))

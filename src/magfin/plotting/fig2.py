@@ -1,0 +1,66 @@
+"""Fig. 2: the fixed-point polynomial for three c/k beside the phase portraits."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from magfin.plotting.style import CENTER, MM, PAGE, REFERENCE, SADDLE, new_figure
+from magfin.portraits import Fig2Data
+
+_MARK = {"center": ("*", CENTER), "saddle": ("*", SADDLE), "degenerate": ("*", "k")}
+
+
+def plot_fig2(data: Fig2Data) -> Figure:
+    """Left: x [8 c x0 (x^2 + x0^2) - k (x^2 - x0^2)^4]/k against x, one curve per c/k, fixed
+    points starred. Right: one phase portrait per c/k; the separatrix (bold) bounds the closed
+    orbits."""
+    n = len(data.panels)
+    fig = new_figure(PAGE, 1.55 * n + 0.4)
+    grid = fig.add_gridspec(n, 2, width_ratios=(1.0, 1.0))
+    poly_ax = fig.add_subplot(grid[:, 0])
+    scale = data.x0**9
+    for i, p in enumerate(data.panels):
+        color = f"C{i}"
+        label = f"{p.relative:.2f}× crit. ({p.c_over_k:.3g} m$^5$)"
+        poly_ax.plot(p.x * MM, p.poly / scale, color=color, label=label)
+        for fp in p.fixed:
+            poly_ax.plot(fp.x * MM, 0.0, marker="*", ms=11 - 2 * i, color=color, mec="k",
+                         mew=0.4, zorder=5 + i, ls="none")
+        ax = fig.add_subplot(grid[i, 1])
+        x_mm, v_mm = p.x * MM, p.v * MM
+        if len(p.levels):
+            ax.contour(x_mm, v_mm, p.energy_well, levels=np.sort(p.levels), colors=color,
+                       linewidths=0.7)
+        if p.separatrix is not None:
+            ax.contour(x_mm, v_mm, p.energy, levels=[p.separatrix], colors="k", linewidths=1.3)
+        # orbits outside the separatrix: the fin leaves towards a magnet
+        hi = np.nanmax(p.energy)
+        base = p.separatrix if p.separatrix is not None else 0.0
+        outer = base + (hi - base) * np.array([0.15, 0.4])
+        ax.contour(x_mm, v_mm, p.energy, levels=outer, colors=REFERENCE, linewidths=0.5,
+                   linestyles="dotted")
+        for fp in p.fixed:
+            mk, col = _MARK.get(fp.kind, ("*", "k"))
+            ax.plot(fp.x * MM, 0.0, marker=mk, ms=8, color=col, mec="k", mew=0.4, ls="none",
+                    zorder=5)
+        kinds = sorted((fp.kind for fp in p.fixed), key=lambda k: k != "center")
+        counts = {k: kinds.count(k) for k in kinds}
+        ax.set_title(f"({'bcdefg'[i]}) {p.relative:.2f}× crit.: "
+                     + ", ".join((f"{n} {k}s" if n > 1 else k) for k, n in counts.items()),
+                     loc="left")
+        ax.set_ylabel("v (mm/s)")
+        if i == n - 1:
+            ax.set_xlabel("x (mm)")
+        else:
+            ax.tick_params(labelbottom=False)
+    poly_ax.axhline(0.0, color=REFERENCE, lw=0.6)
+    poly_ax.set_xlabel("fin-magnet displacement x (mm)")
+    poly_ax.set_ylabel(r"$x\,[8(c/k)x_0(x^2+x_0^2)-(x^2-x_0^2)^4]\;/\;x_0^9$")
+    poly_ax.plot([], [], "*", color="0.6", mec="k", mew=0.4, ms=8, ls="none",
+                 label="fixed points")
+    poly_ax.legend(loc="lower right", frameon=False, title="c/k")
+    lim = np.nanmax(np.abs([p.poly / scale for p in data.panels]))
+    poly_ax.set_ylim(-lim * 1.05, lim * 1.05)
+    poly_ax.set_title("(a) fixed-point polynomial, eq. (fppoly3)", loc="left")
+    return fig
