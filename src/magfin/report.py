@@ -91,7 +91,7 @@ FIGURE_SPECS = (
                "center and saddles. The center moves symmetrically around the origin for "
                "differences Delta c between the magnetic constants. The maximum amplitude is also "
                "compromised, because the saddle on the side of the stronger magnet come closer to "
-               "the center."),
+               "the center.", needs_center=True),
     FigureSpec("fig6", "Actuated system", "Trajectory in phase space of the actuated system for "
                "three different initial conditions close to the desired amplitude. On top the "
                "results without damping and below them, with damping ratio of Q = 0.5, which "
@@ -196,7 +196,7 @@ def _status(run: _Run) -> None:
         run.notices.append(
             f"This design has no center{ratio}: there is no bounded natural oscillation, and the "
             "fin magnet snaps onto a fixed magnet from any displacement. The figures and tables "
-            "that need an orbit (Figs. 3, 4 and 6, the backbone, the closed loop and the coil "
+            "that need a center (Figs. 3 to 6, the backbone, the closed loop and the coil "
             "sizing) are left out.")
     if run.amplitude_problem is not None:
         run.notices.append(run.amplitude_problem)
@@ -205,7 +205,7 @@ def _status(run: _Run) -> None:
 def _figure(run: _Run, spec: FigureSpec) -> None:
     reason = None
     if spec.needs_center and run.analysis.center is None:
-        reason = "the design has no center, so there is no orbit to draw"
+        reason = "it needs a center, and this design has none"
     elif spec.needs_amplitude and run.amplitude_problem is not None:
         reason = run.amplitude_problem
     elif spec.name not in FIGURES:

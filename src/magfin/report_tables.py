@@ -50,6 +50,9 @@ class Comparison:
         Where the number comes from, or why it differs.
     scale, display_unit
         Factor and unit for the report's tables (mm, Hz, ...).
+    digits
+        Significant digits the paper prints, for :attr:`matches_print`; None for an interval or
+        an exact value.
     """
 
     key: str
@@ -61,6 +64,7 @@ class Comparison:
     note: str = ""
     scale: float = 1.0
     display_unit: str = ""
+    digits: int | None = None
 
     @property
     def rel_diff(self) -> float | None:
@@ -77,22 +81,37 @@ class Comparison:
             return 0.0 if self.magfin == 0 else None
         return (self.magfin - self.paper) / abs(self.paper)
 
+    @property
+    def matches_print(self) -> bool | None:
+        """Whether magfin's value rounds to the paper's as printed (its digits; inside for an
+        interval); None if either is missing."""
+        if self.magfin is None or self.paper is None:
+            return None
+        if isinstance(self.paper, tuple) or self.digits is None:
+            return self.rel_diff == 0
+        return math.isclose(float(f"{self.magfin:.{self.digits}g}"), self.paper, rel_tol=1e-12,
+                            abs_tol=0.0)
+
     def to_dict(self) -> dict[str, Any]:
         return {"key": self.key, "quantity": self.quantity, "unit": self.unit,
                 "magfin": self.magfin,
                 "paper": list(self.paper) if isinstance(self.paper, tuple) else self.paper,
-                "paper_text": self.paper_text, "rel_diff": self.rel_diff, "note": self.note}
+                "paper_text": self.paper_text, "rel_diff": self.rel_diff,
+                "matches_print": self.matches_print, "note": self.note}
 
     def cells(self) -> tuple[str, ...]:
-        """Formatted (quantity, unit, paper, magfin, relative difference, note) for a table."""
+        """Formatted cells for a table with :data:`COMPARISON_HEADER`."""
         unit = self.display_unit or self.unit
-        mag = "none" if self.magfin is None else f"{self.magfin * self.scale:.4g}"
+        mag = "none" if self.magfin is None else f"{self.magfin * self.scale:.5g}"
         rel = self.rel_diff
         rel_s = "" if rel is None else ("0" if rel == 0 else f"{100 * rel:+.3g} %")
-        return (self.quantity, unit, self.paper_text or "not given", mag, rel_s, self.note)
+        match = {None: "", True: "yes", False: "no"}[self.matches_print]
+        return (self.quantity, unit, self.paper_text or "not given", mag, rel_s, match,
+                self.note)
 
 
-COMPARISON_HEADER = ("quantity", "unit", "paper", "magfin", "rel. difference", "note")
+COMPARISON_HEADER = ("quantity", "unit", "paper", "magfin", "rel. difference",
+                     "rounds to paper's print", "note")
 
 
 def table1(design: Design, model: Model) -> tuple[Comparison, ...]:
@@ -109,28 +128,32 @@ def table1(design: Design, model: Model) -> tuple[Comparison, ...]:
         side = -1 if i == li else 1
         rows.append(Comparison(f"C{i + 1}", f"C{i + 1}, magnet constant at x{i + 1}", "N m^4", Ci,
                                2.460e-10 if paired else None, "2.460e-10" if paired else "",
+                               digits=4, note=
                                "eq. (Magconstant) from Br, R, l" if design.magnets[i].C is None
                                and design.magnets[i].c is None else "given in the design"))
         rows.append(Comparison(f"c{i + 1}", f"c{i + 1} = C{i + 1}/m", "N m^4 kg^-1", ci,
-                               2.919e-9 if paired else None, "2.919e-9" if paired else ""))
+                               2.919e-9 if paired else None, "2.919e-9" if paired else "",
+                               digits=4))
         rows.append(Comparison(f"x{i + 1}", f"x{i + 1}, magnet position", "m", xi,
                                side * 1e-2 if paired else None,
-                               f"{'-' if side < 0 else '+'}1e-2" if paired else "",
-                               "Table 1's x0 = 1e-2 m, magnets at -x0 and +x0" if paired else "",
-                               scale=1e3, display_unit="mm"))
+                               f"{side * 10:+d} (x0 = 1e-2 m)" if paired else "",
+                               "Table 1's x0, magnets at -x0 and +x0" if paired else "",
+                               scale=1e3, display_unit="mm", digits=1))
     beam = design.fin.stiffness is None
     rows.append(Comparison("K", "K, fin stiffness at the magnet", "N/m", design.K, 37.03,
                            "37.03",
-                           "eq. (stiffness) from E, L, w, t, y; the paper's inputs give 37.04, "
-                           "its text rounds to 37.03" if beam else "given in the design"))
+                           "eq. (stiffness) from E, L, w, t, y; the paper's own inputs give "
+                           "37.037, its text prints 37.03" if beam else "given in the design",
+                           digits=4))
     rows.append(Comparison("mass", "m, effective moving mass", "kg", design.mass, 0.0843,
-                           "84.3 g", "300x fin + magnet (added mass)", scale=1e3,
-                           display_unit="g"))
-    rows.append(Comparison("k", "k = K/m", "s^-2", model.k, 439.3, "439.3"))
+                           "84.3", "300x fin + magnet (added mass)", scale=1e3,
+                           display_unit="g", digits=3))
+    rows.append(Comparison("k", "k = K/m", "s^-2", model.k, 439.3, "439.3", digits=4))
     for q, paper, text in zip(PAPER_DAMPING_RATIOS, (0.0, 20.96), ("0", "20.96"), strict=True):
         rows.append(Comparison(f"gamma_Q{q:g}", f"gamma at Q = {q:g}, 2 Q sqrt(k)", "s^-1",
                                2 * q * math.sqrt(model.k), paper, text,
-                               "Table 1's d = gamma range for Q in [0, 0.5]"))
+                               "Table 1's d = gamma range for Q in [0, 0.5]",
+                               digits=None if paper == 0 else 4))
     return tuple(rows)
 
 
@@ -158,21 +181,22 @@ def key_numbers(model: Model, analysis: EquilibriumAnalysis,
                                else "at or above the critical ratio: no center"))
         rows.append(Comparison("critical_c_over_k", "critical c/k = x0^5/8 (general alpha: "
                                "x0^(alpha+1)/(2 alpha))", "m^5", critical_ratio(x0, model.alpha),
-                               critical_ratio(1e-2, 4.0), "x0^5/8 = 1.25e-11",
-                               "eq. (tradeoff) with Table 1's x0"))
+                               critical_ratio(1e-2, 4.0), "1.25e-11",
+                               "eq. (tradeoff), x0^5/8 with Table 1's x0", digits=3))
     sl = None if analysis.saddle_left is None else analysis.saddle_left.x
     sr = None if analysis.saddle_right is None else analysis.saddle_right.x
-    rows.append(Comparison("saddle_left", "left saddle x*", "m", sl, -3.48e-3, "-3.48 mm",
+    rows.append(Comparison("saddle_left", "left saddle x*", "m", sl, -3.48e-3, "-3.48",
                            "root of eq. (fppoly2) between the magnets", scale=1e3,
-                           display_unit="mm"))
-    rows.append(Comparison("saddle_right", "right saddle x*", "m", sr, 3.48e-3, "+3.48 mm",
+                           display_unit="mm", digits=3))
+    rows.append(Comparison("saddle_right", "right saddle x*", "m", sr, 3.48e-3, "+3.48",
                            "root of eq. (fppoly2) between the magnets", scale=1e3,
-                           display_unit="mm"))
+                           display_unit="mm", digits=3))
     c = analysis.center
     f0 = None if c is None else math.sqrt(c.det) / (2 * math.pi)
     rows.append(Comparison("small_amplitude_frequency", "small-amplitude natural frequency "
                            "sqrt(Det)/(2 pi) at the center", "Hz", f0, 2.28, "2.28",
-                           "eq. (tradeoff): Det = k - 8c/x0^5 for the symmetric design"))
+                           "eq. (tradeoff): Det = k - 8c/x0^5 for the symmetric design",
+                           digits=3))
     for q, n in sorted((turns or {}).items()):
         inside = PAPER_TURNS_DAMPING[0] <= q <= PAPER_TURNS_DAMPING[1]
         rows.append(Comparison(f"turns_Q{q:g}", f"coil turns N at Q = {q:g}", "1", n,

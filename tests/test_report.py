@@ -1,0 +1,250 @@
+"""``magfin reproduce``: the files it writes, the numbers in its tables, and how it refuses.
+
+The paper's numbers are checked against derivations made here from the paper's formulas (not
+against magfin's own functions): eq. (Magconstant) for C, eq. (stiffness) for K, the roots of
+eq. (fppoly3) by numpy's polynomial root finder for the saddles, eq. (tradeoff) for the frequency.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from numpy.polynomial import Polynomial
+
+from magfin.cli import main
+from magfin.design import Beam, paper_design
+from magfin.equilibria import analyse
+from magfin.report_doc import Heading, Para, TableBlock, to_html, to_markdown
+from magfin.report_tables import Comparison
+from magfin.schematic import schematic
+
+MU0 = 4e-7 * math.pi  # the old exact value; differs from CODATA by 1e-10 relative
+
+#: A design whose magnets are given by C directly, 4x the paper's: c/k = 2.1x critical, no center.
+NO_CENTER_TOML = """
+name = "strong"
+mass = 0.0843
+[fin]
+youngs_modulus = 0.2e9
+length = 0.030
+width = 0.010
+thickness = 0.0005
+[[magnets]]
+position = -0.010
+C = 1.0e-9
+[[magnets]]
+position = 0.010
+C = 1.0e-9
+"""
+
+
+def run_cli(argv: list[str]) -> int:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    code = exc.value.code
+    assert isinstance(code, int)
+    return code
+
+
+def rows_by_key(folder: Path, stem: str) -> dict[str, dict[str, Any]]:
+    rows = json.loads((folder / f"{stem}.json").read_text())
+    return {r["key"]: r for r in rows}
+
+
+@pytest.fixture(scope="module")
+def paper_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("paper") / "results"
+    assert run_cli(["reproduce", "--out", str(out)]) == 0
+    return out
+
+
+def test_paper_report_files(paper_report: Path) -> None:
+    summary = json.loads((paper_report / "summary.json").read_text())
+    drawn = [n for n, why in summary["figures"].items() if why is None]
+    assert set(summary["figures"]) == {f"fig{i}" for i in range(1, 7)}
+    for name in drawn:
+        for ext in ("png", "svg"):
+            assert (paper_report / f"{name}.{ext}").stat().st_size > 1000
+    for f in ("report.md", "report.html", "table1.csv", "table1.json", "key_numbers.json",
+              "assumptions.json", "equilibria.json", "design.toml"):
+        assert (paper_report / f).is_file(), f
+    assert summary["notices"] == []  # the paper's design has a center and a feasible A
+    # nothing but the report folder itself was left next to it (no temporary folders)
+    assert [p.name for p in paper_report.parent.iterdir()] == ["results"]
+
+
+def test_paper_table1_from_physical_parts(paper_report: Path) -> None:
+    t = rows_by_key(paper_report, "table1")
+    # eq. (Magconstant) by hand: Br = 1.2 T, R = 1.5 mm, l = 3 mm
+    C = 3 * MU0 / (2 * math.pi) * (1.2 / MU0) ** 2 * (math.pi * 1.5e-3**2 * 3e-3) ** 2
+    K = 0.2e9 * (0.01 * 0.5e-3**3 / 12) * 3 * 0.03 / (0.015**2 * 0.015**2)
+    m = 0.0843
+    # 1e-9: mu0's CODATA value (used by magfin) differs from 4e-7 pi by 5.5e-10 relative
+    assert t["C1"]["magfin"] == pytest.approx(C, rel=1e-9)
+    assert t["C2"]["magfin"] == pytest.approx(C, rel=1e-9)
+    assert t["c1"]["magfin"] == pytest.approx(C / m, rel=1e-9)
+    assert t["K"]["magfin"] == pytest.approx(K, rel=1e-12)
+    assert t["k"]["magfin"] == pytest.approx(K / m, rel=1e-12)
+    assert t["gamma_Q0.5"]["magfin"] == pytest.approx(2 * 0.5 * math.sqrt(K / m), rel=1e-12)
+    # the paper's printed values beside them, and the relative difference between the two
+    assert (t["c1"]["paper"], t["k"]["paper"], t["gamma_Q0.5"]["paper"]) == (2.919e-9, 439.3,
+                                                                              20.96)
+    for r in t.values():
+        if r["paper"]:
+            assert r["rel_diff"] == pytest.approx((r["magfin"] - r["paper"]) / abs(r["paper"]),
+                                                  rel=1e-12)
+    # every Table 1 value rounds to the paper's print except K (37.037 printed as 37.03)
+    assert [k for k, r in t.items() if r["matches_print"] is False] == ["K"]
+
+
+def test_paper_key_numbers(paper_report: Path) -> None:
+    k = rows_by_key(paper_report, "key_numbers")
+    c, kk, x0 = 2.9185943064351716e-09, 439.3480075567857, 0.01
+    # nonzero roots of eq. (fppoly3): 8 c x0 (x^2 + x0^2) - k (x^2 - x0^2)^4 = 0 in x^2 = s
+    s = Polynomial([-x0**2, 1.0])
+    poly = 8 * c * x0 * (s + 2 * x0**2) - kk * s**4
+    sq = [r.real for r in poly.roots() if abs(r.imag) < 1e-20 and 0 < r.real < x0**2]
+    assert len(sq) == 1
+    x_s = math.sqrt(sq[0])
+    # 1e-9: the saddle is a simple root, both solvers converge to ~1e-15; c carries mu0's 5e-10
+    assert k["saddle_right"]["magfin"] == pytest.approx(x_s, rel=1e-9)
+    assert k["saddle_left"]["magfin"] == pytest.approx(-x_s, rel=1e-9)
+    f0 = math.sqrt(kk - 8 * c / x0**5) / (2 * math.pi)
+    assert k["small_amplitude_frequency"]["magfin"] == pytest.approx(f0, rel=1e-9)
+    assert k["small_amplitude_frequency"]["paper"] == 2.28
+    assert k["saddle_right"]["matches_print"] is True
+
+
+def test_html_is_self_contained(paper_report: Path) -> None:
+    html = (paper_report / "report.html").read_text()
+    summary = json.loads((paper_report / "summary.json").read_text())
+    drawn = [n for n, why in summary["figures"].items() if why is None]
+    images = re.findall(r'<img alt="(fig\d)" src="data:image/png;base64,', html)
+    assert images == drawn
+    assert not re.search(r'src="(?!data:)', html)  # nothing loaded from elsewhere
+    md = (paper_report / "report.md").read_text()
+    assert md.count("![fig") == len(drawn)
+    assert "Assumptions" in md and "mean winding radius 5 mm" in md
+
+
+def test_no_center_design_still_reports(tmp_path: Path) -> None:
+    design = tmp_path / "strong.toml"
+    design.write_text(NO_CENTER_TOML)
+    out = tmp_path / "out"
+    assert run_cli(["reproduce", "--design", str(design), "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert any("no center" in n for n in summary["notices"])
+    for name in ("fig3", "fig4", "fig5", "fig6"):
+        assert "has none" in summary["figures"][name]
+        assert not (out / f"{name}.png").exists()
+    assert summary["figures"]["fig1"] is None
+    k = rows_by_key(out, "key_numbers")
+    assert k["saddle_left"]["magfin"] is None and k["small_amplitude_frequency"]["magfin"] is None
+    # c/k = (1e-9/0.0843)/k against x0^5/8
+    ratio = 1e-9 / 37.03703703703704 / (0.01**5 / 8)
+    assert k["c_over_k"]["magfin"] / k["critical_c_over_k"]["magfin"] == pytest.approx(ratio,
+                                                                                       rel=1e-12)
+    assert "This design has no center" in (out / "report.md").read_text()
+
+
+def test_refuses_to_overwrite(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                              monkeypatch: pytest.MonkeyPatch) -> None:
+    out = tmp_path / "results"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    capsys.readouterr()
+    assert run_cli(["reproduce", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--force" in err
+    # --force does not delete a folder that is not a magfin report
+    assert run_cli(["reproduce", "--out", str(out), "--force"]) == 2
+    assert "other files" in capsys.readouterr().err
+    assert (out / "keep.txt").read_text() == "mine"
+
+
+def test_force_replaces_an_earlier_report(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from magfin import report
+
+    # only the cheap figure, so that this test is about the folder handling
+    monkeypatch.setattr(report, "FIGURE_SPECS", report.FIGURE_SPECS[:1])
+    out = tmp_path / "results"
+    assert run_cli(["reproduce", "--out", str(out)]) == 0
+    (out / "stale.txt").write_text("from before")
+    assert run_cli(["reproduce", "--out", str(out), "--force"]) == 0
+    assert not (out / "stale.txt").exists() and (out / "report.html").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+
+
+def test_interrupted_run_leaves_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from magfin import figures, report
+
+    def interrupted(*args: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setitem(figures.FIGURES, "fig2", interrupted)
+    monkeypatch.setattr(report, "FIGURE_SPECS", report.FIGURE_SPECS[:2])
+    assert run_cli(["reproduce", "--out", str(tmp_path / "results")]) == 130
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("content", [None, "mass = -1\n", "[[magnets\n", "colour = 3\n"])
+def test_bad_design_exit_2_and_no_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                         content: str | None) -> None:
+    design = tmp_path / "bad.toml"
+    if content is not None:
+        design.write_text(content)
+    out = tmp_path / "sub" / "results"
+    capsys.readouterr()
+    assert run_cli(["reproduce", "--design", str(design), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("magfin: error:")
+    assert not (tmp_path / "sub").exists()
+
+
+def test_comparison_interval_and_print() -> None:
+    inside = Comparison("n", "N", "1", 800.0, (600.0, 1000.0))
+    above = Comparison("n", "N", "1", 1100.0, (600.0, 1000.0))
+    assert inside.rel_diff == 0 and inside.matches_print is True
+    assert above.rel_diff == pytest.approx(0.1, rel=1e-12) and above.matches_print is False
+    # 3.4845 printed with 3 digits is 3.48; 3.4851 would print as 3.49
+    assert Comparison("s", "s", "m", 3.4845e-3, 3.48e-3, digits=3).matches_print is True
+    assert Comparison("s", "s", "m", 3.4851e-3, 3.48e-3, digits=3).matches_print is False
+    assert Comparison("g", "g", "1", 0.0, 0.0).rel_diff == 0
+    assert Comparison("g", "g", "1", 1.0, None).rel_diff is None
+
+
+def test_schematic_follows_the_design() -> None:
+    d = paper_design()
+    g = schematic(d, d.model(), analyse(d.model()))
+    assert (g.length, g.magnet_position, g.beam_to_scale) == (0.03, 0.015, True)
+    assert [m.x for m in g.magnets] == [-0.01, 0.01] and all(m.to_scale for m in g.magnets)
+    assert g.saddles[1] == pytest.approx(-g.saddles[0], rel=1e-12)
+    moved = d.model().replace(positions=(-0.012, 0.008))
+    stiff = d.replace(fin=Beam(stiffness=40.0))
+    g2 = schematic(stiff, moved, analyse(moved))
+    assert [m.x for m in g2.magnets] == [-0.012, 0.008]
+    assert not g2.beam_to_scale and g2.stiffness == 40.0
+
+
+def test_markdown_and_html_escape_cells(tmp_path: Path) -> None:
+    blocks = [Heading("T", 1), Para("a < b"), TableBlock(("x|y", "v"), (("<i>", "1.5"),))]
+    md = to_markdown(blocks)
+    assert "| x\\|y | v |" in md
+    html = to_html(blocks, tmp_path, "t")
+    assert "&lt;i&gt;" in html and "<i>" not in html and "a &lt; b" in html
+    assert '<td class="num">1.5</td>' in html
+
+
+def test_numbers_in_json_are_strict(paper_report: Path) -> None:
+    def refuse(constant: str) -> None:
+        pytest.fail(f"non-finite {constant} in a JSON table")
+
+    for f in paper_report.glob("*.json"):
+        json.loads(f.read_text(), parse_constant=refuse)
+    assert np.isfinite(rows_by_key(paper_report, "table1")["k"]["magfin"])
