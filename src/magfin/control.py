@@ -87,7 +87,7 @@ class PIDGains:
         return {"kp": self.kp, "ki": self.ki, "kd": self.kd}
 
 
-DEFAULT_GAINS = PIDGains(kp=40.0, ki=40.0, kd=4.0)
+DEFAULT_GAINS = PIDGains(kp=300.0, ki=0.0, kd=150.0)
 
 
 @dataclass(frozen=True)
@@ -140,7 +140,7 @@ def initial_phase(x0: float, v0: float, center: float, omega: float) -> float:
     omega
         Reference angular frequency (rad/s).
     """
-    return math.atan2(-v0 / omega, x0 - center)
+    return math.atan2(-v0 / omega, x0 - center) + 0.0  # + 0.0 turns atan2(-0.0, x) into 0.0
 
 
 @dataclass(frozen=True)

@@ -44,9 +44,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from magfin.control import ControlRun
-from magfin.design import Coil, CylinderMagnet
+from magfin.control import (
+    DEFAULT_GAINS,
+    PAPER_STARTS,
+    ControlRun,
+    PIDGains,
+    check_amplitude,
+    run_pid,
+)
+from magfin.design import Coil, CylinderMagnet, Design
 from magfin.errors import MagfinError, check_finite
+from magfin.model import Model
 
 FloatArray = NDArray[np.float64]
 
@@ -159,6 +167,9 @@ class SolenoidSizing:
         Turns per coil from the single point of peak force (the paper's method).
     turns_safe
         Turns per coil that meet the demand at every instant of every run (design value).
+    turns_steady
+        Turns that meet the demand over the runs' last periods only: the steady orbit, with the
+        start-up transient left to a driver that saturates at I_max.
     turns
         Turns used for the currents and power below: the coil's own ``turns`` if given, else
         ``turns_safe`` rounded up.
@@ -182,6 +193,7 @@ class SolenoidSizing:
 
     turns_peak: float
     turns_safe: float
+    turns_steady: float
     turns: float
     max_force: float
     x_at_max_force: float
@@ -195,7 +207,8 @@ class SolenoidSizing:
     drives: tuple[CoilDrive, ...]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"turns_peak": self.turns_peak, "turns_safe": self.turns_safe, "turns": self.turns,
+        return {"turns_peak": self.turns_peak, "turns_safe": self.turns_safe,
+                "turns_steady": self.turns_steady, "turns": self.turns,
                 "max_force": self.max_force, "x_at_max_force": self.x_at_max_force,
                 "x_at_turns_safe": self.x_at_turns_safe, "current_limit": self.current_limit,
                 "coil_radius": self.coil_radius, "coil_area": self.coil_area,
@@ -243,6 +256,7 @@ def size_solenoid(runs: Sequence[ControlRun], fin_magnet: CylinderMagnet, coil: 
     i_max = coil.current_limit
     best_peak = (-1.0, 0.0, 0.0)  # (force, x, turns)
     best_safe = (-1.0, 0.0)
+    steady = 0.0
     per_turn_runs = []
     for run in runs:
         per_turn = force_per_ampere_turn(fin_magnet, coil, run.x, left, right)
@@ -252,6 +266,7 @@ def size_solenoid(runs: Sequence[ControlRun], fin_magnet: CylinderMagnet, coil: 
         i = int(np.argmax(force))
         if force[i] > best_peak[0]:
             best_peak = (float(force[i]), float(run.x[i]), float(need[i]))
+        steady = max(steady, float(need[run.last_mask].max()))
         j = int(np.argmax(need))
         if need[j] > best_safe[0]:
             best_safe = (float(need[j]), float(run.x[j]))
@@ -261,7 +276,8 @@ def size_solenoid(runs: Sequence[ControlRun], fin_magnet: CylinderMagnet, coil: 
         raise MagfinError("runs", "zero control force", "runs in which the controller acts")
     res = coil_resistance(coil, turns)
     drives = tuple(_drive(r, p, turns, res) for r, p in zip(runs, per_turn_runs, strict=True))
-    return SolenoidSizing(turns_peak=best_peak[2], turns_safe=turns_safe, turns=turns,
+    return SolenoidSizing(turns_peak=best_peak[2], turns_safe=turns_safe,
+                          turns_steady=steady, turns=turns,
                           max_force=best_peak[0], x_at_max_force=best_peak[1],
                           x_at_turns_safe=best_safe[1], current_limit=i_max,
                           coil_radius=coil.radius, coil_area=coil.area,
@@ -269,6 +285,82 @@ def size_solenoid(runs: Sequence[ControlRun], fin_magnet: CylinderMagnet, coil: 
                           winding_area=winding_area(coil, turns), drives=drives)
 
 
-def check_current_limit(value: float) -> float:
-    """A current limit (A) > 0, else MagfinError naming ``--current-limit``."""
-    return check_finite("--current-limit", value, positive=True, unit="A")
+#: The damping ratios of the solenoid table: the paper's N in [600, 1000] covers Q in [0, 0.2], and
+#: it calls Q = 0.5 infeasible.
+TABLE_DAMPING = (0.0, 0.1, 0.2, 0.5)
+
+
+@dataclass(frozen=True)
+class SolenoidRow:
+    """Sizing at one damping ratio: the coil must serve every start."""
+
+    damping_ratio: float
+    sizing: SolenoidSizing
+    runs: tuple[ControlRun, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"damping_ratio": self.damping_ratio, **self.sizing.to_dict(),
+                "starts": [float(r.x[0]) for r in self.runs],
+                "max_error_last": max(r.metrics.max_error_last for r in self.runs)}
+
+
+@dataclass(frozen=True)
+class SolenoidTable:
+    """Turns against damping ratio (the paper's N against Q).
+
+    Attributes
+    ----------
+    amplitude
+        Reference amplitude (m).
+    gains
+        PID gains used.
+    rows
+        One per damping ratio.
+    """
+
+    amplitude: float
+    gains: PIDGains
+    rows: tuple[SolenoidRow, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"amplitude": self.amplitude, "gains": self.gains.to_dict(),
+                "rows": [r.to_dict() for r in self.rows]}
+
+
+def turns_versus_damping(design: Design, model: Model, amplitude: float, *,
+                         damping_ratios: Sequence[float] = TABLE_DAMPING,
+                         gains: PIDGains = DEFAULT_GAINS, starts: Sequence[float] = PAPER_STARTS,
+                         t_end: float | None = None, coil: Coil | None = None) -> SolenoidTable:
+    """Run the PID from each start at each damping ratio and size the coil for each ratio.
+
+    Parameters
+    ----------
+    design
+        Supplies the mass (kg), fin magnet and contact distance.
+    model
+        Model constants; its damping is replaced by each ratio, gamma = 2 Q sqrt(k).
+    amplitude
+        Reference amplitude A (m).
+    damping_ratios
+        Q values (>= 0).
+    gains
+        PID gains per unit mass.
+    starts
+        Initial positions as multiples of A (released at rest from x* + s A).
+    t_end
+        Duration of each run (s); default that of :func:`magfin.control.run_pid`.
+    coil
+        The coil (default ``design.coil``).
+    """
+    coil = design.coil if coil is None else coil
+    rows = []
+    for q in damping_ratios:
+        q = check_finite("--damping-ratios", q, nonnegative=True)
+        m = model.replace(gamma=2 * q * math.sqrt(model.k))
+        xc = check_amplitude(m, amplitude, design.contact)
+        runs = tuple(run_pid(m, amplitude, xc + s * amplitude, mass=design.mass,
+                             gains=gains, t_end=t_end, contact_distance=design.contact)
+                     for s in starts)
+        rows.append(SolenoidRow(q, size_solenoid(runs, design.fin_magnet, coil, m.domain), runs))
+    return SolenoidTable(amplitude, gains, tuple(rows))
+
