@@ -43,6 +43,10 @@ position = 0.010
 C = 1.0e-9
 """
 
+#: The paper's design with stronger magnets (C given): a center, but saddles at +-1.70 mm, inside
+#: the 2 mm reference amplitude.
+NARROW_TOML = NO_CENTER_TOML.replace("1.0e-9", "4.0e-10").replace("strong", "narrow")
+
 
 def run_cli(argv: list[str]) -> int:
     with pytest.raises(SystemExit) as exc:
@@ -121,6 +125,30 @@ def test_paper_key_numbers(paper_report: Path) -> None:
     assert k["saddle_right"]["matches_print"] is True
 
 
+def test_paper_turns_from_the_peak_force(paper_report: Path) -> None:
+    runs = json.loads((paper_report / "control.json").read_text())
+    sizing = {r["damping_ratio"]: r for r in json.loads((paper_report / "solenoid.json")
+                                                        .read_text())}
+    k = rows_by_key(paper_report, "key_numbers")
+    assert sorted(sizing) == [0.0, 0.1, 0.2, 0.5]
+    for q, row in sizing.items():
+        peak = max((r for r in runs if r["damping_ratio"] == q),
+                   key=lambda r: r["max_control_force"])
+        # the paper's F_m = (3/2)(Br R^2 l)(N I A) G(x_m) solved for N, by hand: fin magnet
+        # Br = 1.2 T, R = 1.5 mm, l = 3 mm; I = 20 mA; coil radius 5 mm; x0 = 10 mm
+        x, x0 = peak["x_at_max_force"], 0.01
+        G = ((x + x0) ** 4 + (x - x0) ** 4) / (x**2 - x0**2) ** 4
+        n = peak["max_control_force"] / (1.5 * 1.2 * 1.5e-3**2 * 3e-3 * 0.02 * math.pi
+                                         * 5e-3**2 * G)
+        # 1e-12: the same closed form evaluated in a different order
+        assert row["turns_peak"] == pytest.approx(n, rel=1e-12)
+        assert row["turns_safe"] >= row["turns_peak"] * (1 - 1e-12)
+        assert k[f"turns_Q{q:g}"]["magfin"] == row["turns_peak"]
+    assert k["turns_Q0.2"]["paper"] == [600.0, 1000.0]
+    # the paper gives no N for Q = 0.5 ("too many turns"): no difference is claimed
+    assert k["turns_Q0.5"]["paper"] is None and k["turns_Q0.5"]["rel_diff"] is None
+
+
 def test_html_is_self_contained(paper_report: Path) -> None:
     html = (paper_report / "report.html").read_text()
     summary = json.loads((paper_report / "summary.json").read_text())
@@ -151,6 +179,20 @@ def test_no_center_design_still_reports(tmp_path: Path) -> None:
     assert k["c_over_k"]["magfin"] / k["critical_c_over_k"]["magfin"] == pytest.approx(ratio,
                                                                                        rel=1e-12)
     assert "This design has no center" in (out / "report.md").read_text()
+
+
+def test_amplitude_beyond_the_saddles(tmp_path: Path) -> None:
+    design = tmp_path / "narrow.toml"
+    design.write_text(NARROW_TOML)
+    out = tmp_path / "out"
+    assert run_cli(["reproduce", "--design", str(design), "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert any("lies beyond" in n for n in summary["notices"])
+    assert "lies beyond" in summary["figures"]["fig6"]
+    assert summary["figures"]["fig1"] is None and summary["figures"]["fig5"] is None
+    assert not (out / "control.json").exists() and not (out / "fig6.png").exists()
+    k = rows_by_key(out, "key_numbers")
+    assert 0 < k["saddle_right"]["magfin"] < 2e-3
 
 
 def test_refuses_to_overwrite(tmp_path: Path, capsys: pytest.CaptureFixture[str],

@@ -19,15 +19,14 @@ import shutil
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from magfin.design import Design, design_to_toml
-from magfin.equilibria import EquilibriumAnalysis, analyse, symmetric_summary
+from magfin.equilibria import analyse, symmetric_summary
 from magfin.errors import MagfinError
 from magfin.figures import FIGURES, write_figure
-from magfin.model import Model
 from magfin.report_doc import (
     Block,
     Bullets,
@@ -38,13 +37,13 @@ from magfin.report_doc import (
     to_html,
     to_markdown,
 )
+from magfin.report_sections import RunState, check_reference_amplitude, control_section
 from magfin.report_tables import (
     COMPARISON_HEADER,
     Assumption,
     Comparison,
     design_assumptions,
     key_numbers,
-    rows_to_csv,
     table1,
     to_json,
 )
@@ -98,33 +97,6 @@ FIGURE_SPECS = (
                "gives an unfeasible solenoid. The reference trajectory is dashed.",
                needs_center=True, needs_amplitude=True),
 )
-
-
-@dataclass
-class _Run:
-    """What a reproduction has computed and written so far (mutable while it runs)."""
-
-    design: Design
-    model: Model
-    analysis: EquilibriumAnalysis
-    folder: Path
-    files: dict[str, str] = field(default_factory=dict)
-    figures: dict[str, str | None] = field(default_factory=dict)
-    notices: list[str] = field(default_factory=list)
-    sections: dict[str, list[Block]] = field(default_factory=dict)
-    assumptions: list[Assumption] = field(default_factory=list)
-    turns: dict[float, float] | None = None
-    amplitude_problem: str | None = None
-    timings: dict[str, float] = field(default_factory=dict)
-
-    def write(self, name: str, text: str, what: str) -> None:
-        (self.folder / name).write_text(text, encoding="utf-8")
-        self.files[name] = what
-
-    def table(self, stem: str, rows: list[dict[str, Any]], what: str) -> None:
-        """Write ``stem.csv`` and ``stem.json`` (a list of row objects)."""
-        self.write(f"{stem}.csv", rows_to_csv(rows), what + " (CSV)")
-        self.write(f"{stem}.json", to_json(rows), what + " (JSON)")
 
 
 @dataclass(frozen=True)
@@ -184,7 +156,7 @@ def check_target(out: Path, *, force: bool) -> None:
                           " this folder holds other files, so --force will not replace it")
 
 
-def _status(run: _Run) -> None:
+def _status(run: RunState) -> None:
     """The plain statements that open the report."""
     an, model = run.analysis, run.model
     sym = symmetric_summary(model)
@@ -202,7 +174,7 @@ def _status(run: _Run) -> None:
         run.notices.append(run.amplitude_problem)
 
 
-def _figure(run: _Run, spec: FigureSpec) -> None:
+def _figure(run: RunState, spec: FigureSpec) -> None:
     reason = None
     if spec.needs_center and run.analysis.center is None:
         reason = "it needs a center, and this design has none"
@@ -221,7 +193,7 @@ def _figure(run: _Run, spec: FigureSpec) -> None:
     run.figures[spec.name] = reason
 
 
-def _tables(run: _Run) -> None:
+def _tables(run: RunState) -> None:
     t1 = table1(run.design, run.model)
     run.table("table1", [r.to_dict() for r in t1], "Table 1 from the physical parts, beside the "
               "paper's")
@@ -232,13 +204,13 @@ def _tables(run: _Run) -> None:
     run.write("design.toml", design_to_toml(run.design), "the design this report is about")
 
 
-def _key_numbers(run: _Run) -> list[Comparison]:
+def _key_numbers(run: RunState) -> list[Comparison]:
     rows = list(key_numbers(run.model, run.analysis, run.turns))
     run.table("key_numbers", [r.to_dict() for r in rows], "the paper's results beside magfin's")
     return rows
 
 
-def _assumptions(run: _Run) -> None:
+def _assumptions(run: RunState) -> None:
     run.assumptions[:0] = design_assumptions(run.design)
     run.assumptions.append(Assumption("length of the thrust section drawn in Fig. 1 (not "
                                       "modelled)", f"{TAIL_FRACTION:g} L",
@@ -247,7 +219,7 @@ def _assumptions(run: _Run) -> None:
               "values the paper leaves open and magfin's choice")
 
 
-def _document(run: _Run, keys: list[Comparison], seconds: float) -> list[Block]:
+def _document(run: RunState, keys: list[Comparison], seconds: float) -> list[Block]:
     d = run.design
     blocks: list[Block] = [
         Heading(f"magfin reproduction: {d.name}", 1),
@@ -332,11 +304,13 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     try:
-        run = _Run(design, model, analyse(model.replace(gamma=0.0)), tmp)
+        run = RunState(design, model, analyse(model.replace(gamma=0.0)), tmp)
+        check_reference_amplitude(run)
         steps: list[tuple[str, Callable[[], Any]]] = [
             ("Table 1 and fixed points", lambda: _tables(run)),
             *[(f"Fig. {s.name[3:]}: {s.title}", lambda s=s: _figure(run, s))
-              for s in FIGURE_SPECS],
+              for s in FIGURE_SPECS if s.name != "fig6"],
+            ("closed loop, coils and Fig. 6", lambda: control_section(run)),
             ("assumptions", lambda: _assumptions(run)),
         ]
         for i, (label, fn) in enumerate(steps):

@@ -1,0 +1,176 @@
+"""The report's state while it runs, and its sections on the closed loop and the coils.
+
+Each section runs its analysis once and hands the results to everything that needs them: the
+closed-loop runs at the paper's damping ratios give the metrics table, the solenoid table (turns
+against Q), the turns beside the paper's N in [600, 1000], and Fig. 6.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from magfin.control import DEFAULT_AMPLITUDE, DEFAULT_GAINS, PAPER_STARTS, check_amplitude
+from magfin.design import Design
+from magfin.equilibria import EquilibriumAnalysis
+from magfin.errors import MagfinError
+from magfin.figures import write_figure
+from magfin.model import Model
+from magfin.report_doc import Block, Heading, Para, TableBlock
+from magfin.report_tables import PAPER_DAMPING_RATIOS, Assumption, rows_to_csv, to_json
+from magfin.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable, turns_versus_damping
+
+
+@dataclass
+class RunState:
+    """What a reproduction has computed and written so far (mutable while it runs).
+
+    Attributes
+    ----------
+    design, model, analysis
+        The design, its model, and the fixed points of the undamped model.
+    folder
+        The temporary folder being written.
+    files
+        File name -> what it holds.
+    figures
+        Figure name -> None if drawn, else why not.
+    notices
+        Plain statements the report opens with.
+    sections
+        Report blocks by section name.
+    assumptions
+        Values the paper leaves open, with magfin's choice.
+    turns
+        Turns per coil by damping ratio (the paper's method), once the coils are sized.
+    amplitude_problem
+        Why the reference amplitude cannot be tracked on this design, or None.
+    timings
+        Seconds per step.
+    """
+
+    design: Design
+    model: Model
+    analysis: EquilibriumAnalysis
+    folder: Path
+    files: dict[str, str] = field(default_factory=dict)
+    figures: dict[str, str | None] = field(default_factory=dict)
+    notices: list[str] = field(default_factory=list)
+    sections: dict[str, list[Block]] = field(default_factory=dict)
+    assumptions: list[Assumption] = field(default_factory=list)
+    turns: dict[float, float] | None = None
+    amplitude_problem: str | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def write(self, name: str, text: str, what: str) -> None:
+        """Write ``text`` to ``name`` in the folder and record what it is."""
+        (self.folder / name).write_text(text, encoding="utf-8")
+        self.files[name] = what
+
+    def table(self, stem: str, rows: list[dict[str, Any]], what: str) -> None:
+        """Write ``stem.csv`` and ``stem.json`` (a list of row objects)."""
+        self.write(f"{stem}.csv", rows_to_csv(rows), what + " (CSV)")
+        self.write(f"{stem}.json", to_json(rows), what + " (JSON)")
+
+
+def check_reference_amplitude(run: RunState) -> None:
+    """Record in ``run`` whether magfin's reference amplitude fits inside this design's well."""
+    if run.analysis.center is None:
+        return
+    try:
+        check_amplitude(run.model.replace(gamma=0.0), DEFAULT_AMPLITUDE, run.design.contact)
+    except MagfinError as exc:
+        run.amplitude_problem = (
+            f"The reference amplitude A = {1e3 * DEFAULT_AMPLITUDE:g} mm (magfin's default for "
+            f"Fig. 6) lies beyond this design's bounded orbits ({exc.allowed}). Fig. 6, the "
+            "closed-loop metrics and the coil sizing are left out.")
+
+
+def control_section(run: RunState) -> None:
+    """Closed loop at the solenoid table's damping ratios: metrics, coil sizing and Fig. 6."""
+    gains = DEFAULT_GAINS
+    run.assumptions += [
+        Assumption("reference amplitude A of Fig. 6 and the coil sizing",
+                   f"{1e3 * DEFAULT_AMPLITUDE:g} mm", "magfin.control.DEFAULT_AMPLITUDE"),
+        Assumption("PID gains per unit mass (paper: none)",
+                   f"kp = {gains.kp:g} s^-2, ki = {gains.ki:g} s^-3, kd = {gains.kd:g} s^-1",
+                   "magfin.control.DEFAULT_GAINS"),
+        Assumption("initial conditions of Fig. 6 (paper: x(0) = A, 0.5 A, 1.25 A)",
+                   ", ".join(f"{s:g} A" for s in PAPER_STARTS) + " at rest",
+                   "magfin.control.PAPER_STARTS"),
+        Assumption("damping ratios of the coil sizing (paper: N for Q in [0, 0.2], Q = 0.5 "
+                   "infeasible)", ", ".join(f"{q:g}" for q in TABLE_DAMPING),
+                   "magfin.solenoid.TABLE_DAMPING"),
+        Assumption("copper fill factor of the winding (for its cross-section only)",
+                   f"{FILL_FACTOR:g}", "magfin.solenoid.FILL_FACTOR"),
+    ]
+    if run.analysis.center is None or run.amplitude_problem is not None:
+        run.figures["fig6"] = ("it needs a center, and this design has none"
+                               if run.analysis.center is None else run.amplitude_problem)
+        return
+    table = turns_versus_damping(run.design, run.model, DEFAULT_AMPLITUDE)
+    runs = table.rows[0].runs
+    run.assumptions.append(Assumption("duration of each closed-loop run",
+                                      f"{runs[0].t[-1]:.4g} s "
+                                      f"({runs[0].t[-1] / runs[0].reference.period:.3g} "
+                                      "reference periods)", "magfin.control.run_pid default"))
+    _control_tables(run, table)
+    # Fig. 6 is drawn from these same runs (the ends of the paper's damping range), as the "fig6"
+    # maker would compute them, instead of integrating them a second time.
+    from magfin.plotting.fig6 import plot_fig6
+
+    rows = [(r.damping_ratio, r.runs) for r in table.rows
+            if r.damping_ratio in PAPER_DAMPING_RATIOS]
+    for p in write_figure(plot_fig6(rows), run.folder, "fig6"):
+        run.files[p.name] = "Fig. 6: Actuated system"
+    run.figures["fig6"] = None
+
+
+def _control_tables(run: RunState, table: SolenoidTable) -> None:
+    metrics = []
+    for row in table.rows:
+        for r in row.runs:
+            d = r.to_dict()
+            metrics.append({"damping_ratio": row.damping_ratio,
+                            "start_over_amplitude": (d["initial_position"] - d["center"])
+                            / d["amplitude"], **{k: v for k, v in d.items() if k != "gains"}})
+    run.table("control", metrics, "closed-loop tracking and effort per run")
+    sizing = [{k: v for k, v in r.to_dict().items() if k != "drives"}
+              | {"peak_current": max(dr.peak_current for dr in r.sizing.drives),
+                 "electrical_power_mean": max(dr.electrical_power_mean for dr in r.sizing.drives)}
+              for r in table.rows]
+    run.table("solenoid", sizing, "coil turns, resistance and power against Q")
+    run.turns = {r.damping_ratio: r.sizing.turns_peak for r in table.rows}
+    header = ("Q", "x(0)/A", "f (Hz)", "RMS error last (mm)", "max error last (mm)",
+              "peak force (mN)", "x at peak (mm)", "work/cycle (uJ)", "settling (s)")
+    body = tuple((f"{m['damping_ratio']:g}", f"{m['start_over_amplitude']:.3g}",
+                  f"{m['frequency_hz']:.5g}", f"{1e3 * m['rms_error_last']:.3g}",
+                  f"{1e3 * m['max_error_last']:.3g}", f"{1e3 * m['max_control_force']:.3g}",
+                  f"{1e3 * m['x_at_max_force']:.3g}", f"{1e6 * m['work_per_cycle']:.3g}",
+                  "not settled" if m["settling_time"] is None else f"{m['settling_time']:.3g}")
+                 for m in metrics)
+    g = table.gains
+    blocks: list[Block] = [
+        Heading("Closed loop: the paper's PID with the frequency lookup"),
+        Para(f"Reference x_d = x* + A cos(omega t + phi) with A = {1e3 * table.amplitude:g} mm, "
+             "omega the natural frequency at A, phi from the initial state; gains "
+             f"kp = {g.kp:g} s^-2, ki = {g.ki:g} s^-3, kd = {g.kd:g} s^-1. 'Last' is the final "
+             f"{table.rows[0].runs[0].metrics.last_periods} reference periods (steady state)."),
+        TableBlock(header, body, "Tracking and effort per run", "control.csv"),
+        Heading("Solenoid: turns against damping"),
+        Para("Turns per coil for the current limit, from the paper's eq. for F_m: at the point "
+             "of peak control force (the paper's method), and the turns that meet the demand at "
+             "every instant (the design value, never fewer). The paper finds N in [600, 1000] "
+             "for Q in [0, 0.2] and calls Q = 0.5 infeasible."),
+        TableBlock(("Q", "N, peak-force point", "N, every instant", "peak force (mN)",
+                    "x at peak (mm)", "resistance (Ohm)", "peak current (mA)",
+                    "mean electrical power (mW)"),
+                   tuple((f"{s['damping_ratio']:g}", f"{s['turns_peak']:.0f}",
+                          f"{s['turns_safe']:.0f}", f"{1e3 * s['max_force']:.3g}",
+                          f"{1e3 * s['x_at_max_force']:.3g}", f"{s['resistance']:.3g}",
+                          f"{1e3 * s['peak_current']:.3g}",
+                          f"{1e3 * s['electrical_power_mean']:.3g}") for s in sizing),
+                   "Coil sizing", "solenoid.csv"),
+    ]
+    run.sections["control"] = blocks
