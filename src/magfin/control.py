@@ -140,7 +140,7 @@ def initial_phase(x0: float, v0: float, center: float, omega: float) -> float:
     omega
         Reference angular frequency (rad/s).
     """
-    return math.atan2(-v0 / omega, x0 - center) + 0.0  # + 0.0 turns atan2(-0.0, x) into 0.0
+    return math.atan2(-v0 / omega + 0.0, x0 - center)  # + 0.0: no -0.0, so -pi never appears
 
 
 @dataclass(frozen=True)
@@ -273,7 +273,7 @@ def check_amplitude(model: Model, amplitude: float, contact_distance: float) -> 
     if an.center is None:
         raise MagfinError("design", "no center", "a design with a center (stable orbits) to track")
     xc = an.center.x
-    lo, hi = model.domain
+    hi = model.domain[1]
     reach = hi - contact_distance - xc
     if an.amplitude_limits is not None:
         limit = min(an.amplitude_limits[1], reach)
@@ -369,7 +369,7 @@ def run_pid(model: Model, amplitude: float, x0: float, *, mass: float, v0: float
     for ev in (hit_left, hit_right):
         ev.terminal = True  # type: ignore[attr-defined]
         ev.direction = -1  # type: ignore[attr-defined]
-    n = max(2, int(math.ceil(t_end / ref.period * samples_per_period)) + 1)
+    n = max(2, math.ceil(t_end / ref.period * samples_per_period) + 1)
     te = np.linspace(0.0, t_end, n)
     # absolute tolerances a fraction rtol of each state's scale: A, A omega, A/omega
     atol = rtol * amplitude * np.array([1.0, omega, 1.0 / omega])
