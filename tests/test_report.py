@@ -213,8 +213,9 @@ def test_refuses_to_overwrite(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 def test_force_replaces_an_earlier_report(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from magfin import report
 
-    # only the cheap figure, so that this test is about the folder handling
+    # only the cheap figure and no closed loop: this test is about the folder handling
     monkeypatch.setattr(report, "FIGURE_SPECS", report.FIGURE_SPECS[:1])
+    monkeypatch.setattr(report, "start_control", lambda run, pool: None)
     out = tmp_path / "results"
     assert run_cli(["reproduce", "--out", str(out)]) == 0
     (out / "stale.txt").write_text("from before")
@@ -231,6 +232,7 @@ def test_interrupted_run_leaves_nothing(tmp_path: Path, monkeypatch: pytest.Monk
 
     monkeypatch.setitem(figures.FIGURES, "fig2", interrupted)
     monkeypatch.setattr(report, "FIGURE_SPECS", report.FIGURE_SPECS[:2])
+    monkeypatch.setattr(report, "start_control", lambda run, pool: None)
     assert run_cli(["reproduce", "--out", str(tmp_path / "results")]) == 130
     assert list(tmp_path.iterdir()) == []
 

@@ -15,10 +15,12 @@ orbit.
 from __future__ import annotations
 
 import importlib.metadata
+import multiprocessing
 import shutil
 import tempfile
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,7 +39,12 @@ from magfin.report_doc import (
     to_html,
     to_markdown,
 )
-from magfin.report_sections import RunState, check_reference_amplitude, control_section
+from magfin.report_sections import (
+    RunState,
+    check_reference_amplitude,
+    control_section,
+    start_control,
+)
 from magfin.report_tables import (
     COMPARISON_HEADER,
     Assumption,
@@ -303,14 +310,18 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
     model = design.model()
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    # The closed-loop runs take longest: a second process integrates them while this one draws
+    # the other figures. "spawn" starts a clean interpreter (no fork of a threaded process).
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
     try:
         run = RunState(design, model, analyse(model.replace(gamma=0.0)), tmp)
         check_reference_amplitude(run)
+        pending = start_control(run, pool)
         steps: list[tuple[str, Callable[[], Any]]] = [
             ("Table 1 and fixed points", lambda: _tables(run)),
             *[(f"Fig. {s.name[3:]}: {s.title}", lambda s=s: _figure(run, s))
               for s in FIGURE_SPECS if s.name != "fig6"],
-            ("closed loop, coils and Fig. 6", lambda: control_section(run)),
+            ("closed loop, coils and Fig. 6", lambda: control_section(run, pending)),
             ("assumptions", lambda: _assumptions(run)),
         ]
         for i, (label, fn) in enumerate(steps):
@@ -337,6 +348,8 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
     return result
 
 

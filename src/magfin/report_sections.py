@@ -7,6 +7,7 @@ against Q), the turns beside the paper's N in [600, 1000], and Fig. 6.
 
 from __future__ import annotations
 
+from concurrent.futures import Executor, Future
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -87,8 +88,18 @@ def check_reference_amplitude(run: RunState) -> None:
             "closed-loop metrics and the coil sizing are left out.")
 
 
-def control_section(run: RunState) -> None:
-    """Closed loop at the solenoid table's damping ratios: metrics, coil sizing and Fig. 6."""
+def start_control(run: RunState, pool: Executor) -> Future[SolenoidTable] | None:
+    """Start the closed-loop runs in ``pool`` (they take longest), or None if they cannot run."""
+    if run.analysis.center is None or run.amplitude_problem is not None:
+        return None
+    return pool.submit(turns_versus_damping, run.design, run.model, DEFAULT_AMPLITUDE)
+
+
+def control_section(run: RunState, pending: Future[SolenoidTable] | None) -> None:
+    """Closed loop at the solenoid table's damping ratios: metrics, coil sizing and Fig. 6.
+
+    ``pending`` is :func:`start_control`'s future (None when the design cannot be tracked).
+    """
     gains = DEFAULT_GAINS
     run.assumptions += [
         Assumption("reference amplitude A of Fig. 6 and the coil sizing",
@@ -105,11 +116,11 @@ def control_section(run: RunState) -> None:
         Assumption("copper fill factor of the winding (for its cross-section only)",
                    f"{FILL_FACTOR:g}", "magfin.solenoid.FILL_FACTOR"),
     ]
-    if run.analysis.center is None or run.amplitude_problem is not None:
+    if pending is None:
         run.figures["fig6"] = ("it needs a center, and this design has none"
                                if run.analysis.center is None else run.amplitude_problem)
         return
-    table = turns_versus_damping(run.design, run.model, DEFAULT_AMPLITUDE)
+    table = pending.result()
     runs = table.rows[0].runs
     run.assumptions.append(Assumption("duration of each closed-loop run",
                                       f"{runs[0].t[-1]:.4g} s "
