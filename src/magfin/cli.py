@@ -279,6 +279,78 @@ def figure(design: Design, model: Model, name: str, out_dir: Path) -> None:
     for p in write_figure(fig, out_dir, name):
         click.echo(str(p))
 
+def _amplitude_list(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        values = []
+    if not values:
+        raise MagfinError("--amplitudes", text, "comma-separated numbers (m), e.g. 1e-3,-2e-3")
+    return values
+
+
+@cli.command("backbone")
+@with_model
+@click.option("--amplitudes", "amplitude_text", default=None,
+              help="Comma-separated release displacements from the center (m), e.g. 1e-3,-2e-3.")
+@click.option("--n", "n_points", type=click.IntRange(min=1), default=None,
+              help="N amplitudes spread evenly over (0, 0.99] of the separatrix distance on the "
+                   "+x side (default 10).")
+@click.option("--method", type=click.Choice(["exact", "spectral"]), default="exact",
+              show_default=True, help="Quadrature, or the paper's simulated power spectrum.")
+@click.option("--t-sim", type=float, default=20.0, show_default=True,
+              help="Record length of the spectral method (s); its resolution is 1/t-sim.")
+@click.option("--table", "table_file", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="Write the amplitude <-> frequency lookup table (+x side) to this "
+                                 "file: JSON if it ends in .json, CSV otherwise.")
+@click.option("--table-points", type=click.IntRange(min=8), default=256, show_default=True,
+              help="Points of the lookup table.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def backbone_cmd(design: Design, model: Model, amplitude_text: str | None, n_points: int | None,
+                 method: str, t_sim: float, table_file: Path | None, table_points: int,
+                 as_json: bool) -> None:
+    """Natural frequency against amplitude of the undamped fin (paper Figs. 3-4)."""
+    from magfin.backbone import FrequencyTable, exact_period, spectral_frequency
+
+    if amplitude_text is not None and n_points is not None:
+        raise MagfinError("--amplitudes/--n", [amplitude_text, n_points],
+                          "one of --amplitudes or --n, not both")
+    if table_file is not None:
+        table = FrequencyTable.build(model, table_points)
+        path = (table.to_json(table_file) if table_file.suffix.lower() == ".json"
+                else table.to_csv(table_file))
+        if amplitude_text is None and n_points is None:
+            if as_json:
+                emit_json({"table": str(path), "points": len(table.amplitudes),
+                           "error": table.error, "amplitude_error": table.amplitude_error})
+            else:
+                click.echo(f"{path} ({len(table.amplitudes)} points; interpolation error "
+                           f"{table.error:.2g} relative in frequency)")
+            return
+    if amplitude_text is not None:
+        amps = _amplitude_list(amplitude_text)
+    else:
+        an = analyse(model.replace(gamma=0.0))
+        if an.amplitude_limits is None:
+            raise MagfinError("--n", n_points, "a design with a center bounded by saddles")
+        n = 10 if n_points is None else n_points
+        amps = [0.99 * an.amplitude_limits[1] * (i + 1) / n for i in range(n)]
+    if method == "exact":
+        result: Any = exact_period(model, amps)
+        rows = [(f"A = {1e3 * p['amplitude']:.6g} mm",
+                 f"T = {p['period']:.10g} s, f = {p['frequency_hz']:.10g} Hz")
+                for p in result.to_dict()["points"]]
+    else:
+        result = spectral_frequency(model, amps, t_sim=t_sim, contact_distance=design.contact)
+        rows = [(f"A = {1e3 * p['amplitude']:.6g} mm",
+                 f"f = {p['frequency_hz']:.6g} Hz (exact {p['exact_frequency_hz']:.6g}, "
+                 f"resolution {result.resolution_hz:.3g})")
+                for p in result.to_dict()["points"]]
+    if as_json:
+        emit_json(result.to_dict())
+        return
+    print_table(f"magfin backbone ({method}): {design.name}", rows)
+
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI, turning every user error into one line and exit status 2."""
