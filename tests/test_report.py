@@ -125,6 +125,19 @@ def test_paper_key_numbers(paper_report: Path) -> None:
     assert k["saddle_right"]["matches_print"] is True
 
 
+def test_paper_backbone_table(paper_report: Path) -> None:
+    rows = np.loadtxt(paper_report / "backbone.csv", delimiter=",", comments="#", skiprows=6)
+    amp, freq = rows[:, 0], rows[:, 1]
+    c, kk, x0 = 2.9185943064351716e-09, 439.3480075567857, 0.01
+    # T(A -> 0) = 2 pi / sqrt(Det(0)), Det(0) = k - 8 c/x0^5 (eq. tradeoff)
+    assert amp[0] == 0
+    assert freq[0] == pytest.approx(math.sqrt(kk - 8 * c / x0**5) / (2 * math.pi), rel=1e-9)
+    assert np.all(np.diff(freq) < 0)  # softening: the frequency falls with the amplitude
+    # the table reaches towards the saddle, where the period diverges
+    saddle = rows_by_key(paper_report, "key_numbers")["saddle_right"]["magfin"]
+    assert saddle * 0.999 < amp[-1] < saddle and freq[-1] < 0.5 * freq[0]
+
+
 def test_paper_turns_from_the_peak_force(paper_report: Path) -> None:
     runs = json.loads((paper_report / "control.json").read_text())
     sizing = {r["damping_ratio"]: r for r in json.loads((paper_report / "solenoid.json")

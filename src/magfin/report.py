@@ -41,6 +41,7 @@ from magfin.report_doc import (
 )
 from magfin.report_sections import (
     RunState,
+    backbone_section,
     check_reference_amplitude,
     control_section,
     start_control,
@@ -321,6 +322,7 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
             ("Table 1 and fixed points", lambda: _tables(run)),
             *[(f"Fig. {s.name[3:]}: {s.title}", lambda s=s: _figure(run, s))
               for s in FIGURE_SPECS if s.name != "fig6"],
+            ("backbone table", lambda: backbone_section(run)),
             ("closed loop, coils and Fig. 6", lambda: control_section(run, pending)),
             ("assumptions", lambda: _assumptions(run)),
         ]

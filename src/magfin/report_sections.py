@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from magfin.control import DEFAULT_AMPLITUDE, DEFAULT_GAINS, PAPER_STARTS, check_amplitude
 from magfin.design import Design
 from magfin.equilibria import EquilibriumAnalysis
@@ -21,6 +23,10 @@ from magfin.model import Model
 from magfin.report_doc import Block, Heading, Para, TableBlock
 from magfin.report_tables import PAPER_DAMPING_RATIOS, Assumption, rows_to_csv, to_json
 from magfin.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable, turns_versus_damping
+
+#: Where the report's digest of the backbone table samples it, as fractions of the distance to
+#: the separatrix (the CSV holds every point).
+DIGEST_FRACTIONS = np.array([0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99, 0.999])
 
 
 @dataclass
@@ -185,3 +191,40 @@ def _control_tables(run: RunState, table: SolenoidTable) -> None:
                    "Coil sizing", "solenoid.csv"),
     ]
     run.sections["control"] = blocks
+
+
+def backbone_section(run: RunState) -> None:
+    """The frequency lookup table (CSV, JSON) on each side of the center, and a digest of it."""
+    from magfin.backbone import FrequencyTable
+
+    if run.analysis.center is None:
+        return
+    # one side suffices when the well is symmetric; otherwise each side has its own backbone
+    sides = (1,) if run.model.is_symmetric else (1, -1)
+    blocks: list[Block] = [Heading("Backbone: natural frequency against amplitude")]
+    for side in sides:
+        table = FrequencyTable.build(run.model, side=side)
+        stem = "backbone" if side > 0 else "backbone_negative"
+        table.to_csv(run.folder / f"{stem}.csv")
+        table.to_json(run.folder / f"{stem}.json")
+        where = "towards +x" if side > 0 else "towards -x"
+        run.files[f"{stem}.csv"] = f"frequency lookup table {where} (CSV)"
+        run.files[f"{stem}.json"] = f"frequency lookup table {where} (JSON)"
+        f0 = table.frequencies_hz[0]
+        picks = np.unique(np.searchsorted(np.abs(table.amplitudes),
+                                          np.abs(table.limit) * DIGEST_FRACTIONS))
+        blocks += [
+            Para(f"Exact periods of the undamped orbits released at rest {where} from the "
+                 f"center x* = {1e3 * table.center:.4g} mm, up to the separatrix at "
+                 f"{1e3 * table.limit:+.4g} mm; {table.amplitudes.size} points, interpolated to "
+                 f"{table.error:.1e} relative (measured between the points). The paper's "
+                 "controller reads its frequency off this curve (the inset of Fig. 4); magfin's "
+                 "uses the exact backbone, which the table interpolates."),
+            TableBlock(("amplitude (mm)", "fraction of the separatrix distance",
+                        "frequency (Hz)", "f/f(0)"),
+                       tuple((f"{1e3 * table.amplitudes[i]:+.4g}",
+                              f"{table.amplitudes[i] / table.limit:.3g}",
+                              f"{table.frequencies_hz[i]:.5g}",
+                              f"{table.frequencies_hz[i] / f0:.4g}") for i in picks),
+                       "A few rows of the table", f"{stem}.csv")]
+    run.sections["backbone"] = blocks
