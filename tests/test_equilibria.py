@@ -132,8 +132,9 @@ def _sign_change_roots(m: Model, n: int = 200_001) -> int:
     lo, hi = m.domain
     s = np.cos(np.linspace(np.pi, 0, n))
     x = lo + (hi - lo) * (s + 1) / 2
-    f = force(m, x[1:-1])
-    return int(np.count_nonzero(np.sign(f[:-1]) != np.sign(f[1:])))
+    s = np.sign(force(m, x[1:-1]))
+    s = s[s != 0]  # a node exactly on a root (x = 0 by symmetry): one flip across it, not two
+    return int(np.count_nonzero(s[:-1] != s[1:]))
 
 
 designs = st.builds(
