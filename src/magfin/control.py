@@ -22,13 +22,19 @@ solution for x(0) = 1.25 A, and starts the reference moving while the fin is at 
 The closed loop (x, v, z) is integrated with DOP853 at rtol 1e-10. Gains are per unit mass:
 kp (s^-2), ki (s^-3), kd (s^-1); the force the coils must supply is the mass times F_c.
 
-Default gains. The paper gives none. :data:`DEFAULT_GAINS` (kp = 40 s^-2, ki = 40 s^-3,
-kd = 4 s^-1) is a gentle PID for the paper's design (k = 439 s^-2): it adds about 9 % to the
-spring, so that it corrects the off-orbit starts within a few periods without fighting the natural
-dynamics. It was chosen from the gain sweep in ``benchmarks/bench_control.py`` (run it to see
-the table): for the paper's three starts at A = 2 mm it settles to within 2 % of A in about 2 s at
-Q = 0 and keeps the peak force near the transient's kp (x(0) - A) at Q = 0.2; stiffer gains track
-better but the peak force, and with it the coil, grows in proportion.
+Default gains. The paper gives none. :data:`DEFAULT_GAINS` = (kp 300 s^-2, ki 0, kd 150 s^-1)
+comes from the sweep in ``benchmarks/bench_control.py`` (paper design, A = 2 mm, the three starts):
+
+- Q = 0: steady max error 4.9 um (0.25 % of A), settled to 2 % of A within 1.1 s, peak force
+  25 mN, all of it the start-up kick kp |x(0) - A| of the 0.5 A start (m 300 s^-2 1 mm = 25 mN).
+- Q = 0.2: 107 um (5 % of A), 27 mN; Q = 0.5: 245 um (12 %), 47 mN.
+
+The damping is cancelled mainly by kd (the needed force is in phase with the velocity), which,
+unlike kp, gives no kick at a start at rest; a larger kp only raises the kick (kp = 1000: 84 mN)
+for little gain in tracking. kd = 300 halves the damped errors but doubles the settling time at
+Q = 0. The integral term is off by default: the reference already oscillates about the center, so
+there is no offset for it to remove, and it adds a slow mode (pole near -ki/(k + kp)) that keeps
+the start-up error for many periods (ki = 50 s^-3: 36 um instead of 4.9 um at Q = 0).
 """
 
 from __future__ import annotations

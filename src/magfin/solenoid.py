@@ -28,10 +28,19 @@ Power. The two coils are in series: ``2 N`` turns of mean length ``2 pi r``, res
 mean electrical power is the mean Joule power ``<I^2 R>`` plus the mean mechanical power the
 coils deliver to the fin, ``<m F_c v>`` (the work per cycle times the frequency).
 
+Assumptions (the paper gives no coil): point-dipole coils at the fixed magnets' positions (x0 =
+10 mm, the paper's G), mean winding radius 5 mm (``design.Coil``: a winding of a few mm depth on
+the 3 mm magnet), 0.1 mm copper wire, 20 mA. N scales as 1/radius^2. For the paper's design at
+A = 2 mm with the default gains (``magfin solenoid``): N_peak 6004 / 6004 / 6675 / 11774 and
+N_safe 6004 / 6004 / 6814 / 11956 for Q = 0 / 0.1 / 0.2 / 0.5, all set by the start-up kick of the
+0.5 A start at Q <= 0.1; over the steady orbit alone N = 545 / 2492 / 4588 / 10505. The paper's
+N in [600, 1000] for Q in [0, 0.2] is matched only by the undamped steady orbit: its gains and
+coil area are unknown, and with any coil the steady demand grows in proportion to Q.
+
 Why Q = 0.5 is infeasible: in steady state the coil must cancel the damping force ``m gamma v``,
 whose peak ``m gamma omega A`` grows linearly with Q; at 20 mA that asks for several thousand
-turns (see ``magfin solenoid``), a winding far bigger than the 3 mm magnets it surrounds, with a
-resistance of hundreds of ohms.
+turns (10,500-12,000 for the default coil), a winding of ~170 mm^2 cross-section around a 3 mm
+magnet, 1.6 kOhm, and ~0.2 W mean electrical power (32 V across the coils at 20 mA).
 """
 
 from __future__ import annotations
