@@ -26,7 +26,8 @@ SWEEP = [PIDGains(40, 0, 20), PIDGains(100, 0, 100), PIDGains(300, 0, 150), PIDG
 def sweep() -> None:
     d = paper_design()
     base = d.model()
-    print(f"{'kp':>6} {'ki':>4} {'kd':>5} | per Q: max error last (um), peak force (mN), settle (s)")
+    print(f"{'kp':>6} {'ki':>4} {'kd':>5} | per Q: max error last (um), peak force (mN), "
+          "settle (s)")
     for g in SWEEP:
         cells = []
         for q in (0.0, 0.2, 0.5):
