@@ -79,6 +79,12 @@ def test_paper_report_files(paper_report: Path) -> None:
               "assumptions.json", "equilibria.json", "design.toml"):
         assert (paper_report / f).is_file(), f
     assert summary["notices"] == []  # the paper's design has a center and a feasible A
+    # every value the paper leaves open is listed with where magfin sets it
+    listed = " ".join(a["item"] + " " + a["source"]
+                      for a in json.loads((paper_report / "assumptions.json").read_text()))
+    for topic in ("fixed magnet", "Fig. 2", "Figs. 3 and 4", "Fig. 5", "PID gains",
+                  "reference amplitude", "coil geometry", "DEFAULT_GAINS", "DEFAULT_AMPLITUDE"):
+        assert topic in listed, topic
     # nothing but the report folder itself was left next to it (no temporary folders)
     assert [p.name for p in paper_report.parent.iterdir()] == ["results"]
 

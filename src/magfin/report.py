@@ -44,6 +44,7 @@ from magfin.report_sections import (
     backbone_section,
     check_reference_amplitude,
     control_section,
+    figure_assumptions,
     start_control,
 )
 from magfin.report_tables import (
@@ -219,7 +220,7 @@ def _key_numbers(run: RunState) -> list[Comparison]:
 
 
 def _assumptions(run: RunState) -> None:
-    run.assumptions[:0] = design_assumptions(run.design)
+    run.assumptions[:0] = [*design_assumptions(run.design), *figure_assumptions()]
     run.assumptions.append(Assumption("length of the thrust section drawn in Fig. 1 (not "
                                       "modelled)", f"{TAIL_FRACTION:g} L",
                                       "magfin.schematic.TAIL_FRACTION"))
@@ -242,7 +243,10 @@ def _document(run: RunState, keys: list[Comparison], seconds: float) -> list[Blo
     if left:
         summary.append("Figures left out: " + "; ".join(left) + ".")
     by_key = {k.key: k for k in keys}
-    for key in ("saddle_left", "saddle_right", "small_amplitude_frequency"):
+    for key in ("saddle_left", "saddle_right", "small_amplitude_frequency", "turns_Q0",
+                "turns_Q0.2"):
+        if key not in by_key:
+            continue
         k = by_key[key]
         summary.append(f"{k.quantity}: " + ("none" if k.magfin is None else
                                             f"{k.magfin * k.scale:.4g} {k.display_unit or k.unit}")

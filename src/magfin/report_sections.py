@@ -7,6 +7,7 @@ against Q), the turns beside the paper's N in [600, 1000], and Fig. 6.
 
 from __future__ import annotations
 
+import inspect
 from concurrent.futures import Executor, Future
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -228,3 +229,37 @@ def backbone_section(run: RunState) -> None:
                               f"{table.frequencies_hz[i] / f0:.4g}") for i in picks),
                        "A few rows of the table", f"{stem}.csv")]
     run.sections["backbone"] = blocks
+
+
+def _default(fn: Any, name: str) -> Any:
+    """The default of parameter ``name`` of ``fn``: the value the figure makers use."""
+    return inspect.signature(fn).parameters[name].default
+
+
+def figure_assumptions() -> list[Assumption]:
+    """The choices behind Figs. 2-5 that the paper leaves open, read from the functions that
+    make them."""
+    from magfin.backbone import fig3_data, fig4_data
+    from magfin.portraits import FIG2_RATIO_FACTORS, fig5_data
+
+    ratios = ", ".join("the design's own" if f is None else f"{f:g}x critical"
+                       for f in FIG2_RATIO_FACTORS)
+    amps = ", ".join(f"{1e3 * a:g} mm" for a in _default(fig3_data, "amplitudes"))
+    return [
+        Assumption("c/k of the three cases of Fig. 2 (critical: x0^5/8)", ratios,
+                   "magfin.portraits.FIG2_RATIO_FACTORS"),
+        Assumption("initial conditions of Figs. 3 and 4 (released at rest from the center)",
+                   amps, "magfin.backbone.fig3_data / fig4_data amplitudes"),
+        Assumption("length of the undamped runs drawn in Fig. 3",
+                   f"{_default(fig3_data, 't_end'):g} s", "magfin.backbone.fig3_data t_end"),
+        Assumption("record length of the power spectra of Fig. 4 (resolution 1/T)",
+                   f"{_default(fig4_data, 't_sim'):g} s, Hann window, peak interpolation",
+                   "magfin.backbone.fig4_data t_sim"),
+        Assumption("spectral points in the inset of Fig. 4",
+                   f"{_default(fig4_data, 'inset_points')} up to 0.97 of the separatrix distance",
+                   "magfin.backbone.fig4_data inset_points"),
+        Assumption("range of Fig. 5", f"Delta c/c and the bias b/c from 0 to "
+                   f"{_default(fig5_data, 'overshoot'):g}x the value at which the center "
+                   "annihilates with a saddle (Delta c of both signs), "
+                   f"{_default(fig5_data, 'n')} points", "magfin.portraits.fig5_data"),
+    ]
