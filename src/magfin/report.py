@@ -195,7 +195,7 @@ def _figure(run: RunState, spec: FigureSpec) -> None:
         try:
             fig = FIGURES[spec.name](run.design, run.model)
         except MagfinError as exc:
-            reason = f"it does not apply to this design ({exc})"
+            reason = f"it does not apply to this design: it needs {exc.allowed}"
         else:
             for p in write_figure(fig, run.folder, spec.name):
                 run.files[p.name] = f"Fig. {spec.name[3:]}: {spec.title}"

@@ -116,8 +116,8 @@ def plot_schematic(g: Schematic) -> Figure:
     for xsad in g.saddles:
         xm = xsad * MM
         ax.plot([y - 0.16 * L, y + 0.16 * L], [xm, xm], ls=":", color=SADDLE, lw=0.8, zorder=6)
-        ax.text(y + 0.17 * L, xm, f"saddle {xm:+.2f} mm", ha="left", va="center", fontsize=6,
-                color=SADDLE)
+        ax.text(y + 0.17 * L, xm, f"saddle\n{xm:+.2f} mm", ha="left", va="center",
+                fontsize=6, color=SADDLE, linespacing=1.0)
 
     # motion axis
     ax.add_patch(FancyArrowPatch((y - 0.27 * L, 0), (y - 0.27 * L, 0.55 * max(xs)),
@@ -131,8 +131,10 @@ def plot_schematic(g: Schematic) -> Figure:
     _dimension(ax, (0, y_dim), (L, y_dim), f"L = {L:.3g} mm{nominal}")
     y_dim2 = bottom - 0.27 * (top - bottom)
     _dimension(ax, (0, y_dim2), (y, y_dim2), f"y = {y:.3g} mm")
-    s_dim = y + 0.45 * L
     for i, m in enumerate(g.magnets):
+        # magnets farther out on the same side get their own arrow, further right
+        rank = sum(1 for o in g.magnets if o.x * m.x > 0 and abs(o.x) < abs(m.x))
+        s_dim = y + (0.45 + 0.2 * rank) * L
         _dimension(ax, (s_dim, 0), (s_dim, m.x * MM), f"x{i + 1} = {m.x * MM:+.3g} mm")
     for k, m in enumerate(g.magnets):
         label = "fixed magnet\n" + (f"ø{2 * m.radius * MM:.3g} × {m.length * MM:.3g} mm"
@@ -144,9 +146,13 @@ def plot_schematic(g: Schematic) -> Figure:
     ax.text(s_label, t / 2 + 0.3, "fin magnet", ha="right", va="bottom", fontsize=6)
     ax.text(s_label, -t / 2 - 0.3, f"ø{2 * fm.radius * MM:.3g} × {fm.length * MM:.3g} mm",
             ha="right", va="top", fontsize=6)
-    beam_label = (f"beam t = {t:.3g} mm" + (f", w = {g.width * MM:.3g} mm" if g.width else "")
+    beam_label = ((f"beam t = {t:.3g} mm" + (f", w = {g.width * MM:.3g} mm" if g.width else "")
+                   if g.beam_to_scale else "beam geometry not given")
                   + f", K = {g.stiffness:.4g} N/m")
     ax.text(L + 0.08 * L, -t / 2 - 0.6, beam_label, ha="left", va="top", fontsize=6)
-    ax.text(span_s[1], span_x[0], "to scale (mm); × • coil current into/out of page",
+    nominal_parts = not g.beam_to_scale or not all(m.to_scale for m in g.magnets)
+    ax.text(span_s[1], span_x[0], "to scale (mm)" + ("; dashed: size not in the design"
+                                                     if nominal_parts else "")
+            + "; × • coil current into/out of page",
             ha="right", va="bottom", fontsize=5.5, color="0.4")
     return fig
