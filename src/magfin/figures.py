@@ -39,3 +39,19 @@ def write_figure(fig: Figure, out_dir: Path, name: str) -> list[Path]:
             fig.savefig(p)
             paths.append(p)
     return paths
+
+
+@register("fig3")
+def fig3(design: Design, model: Model) -> Figure:
+    """Paper Fig. 3: undamped orbits released at rest from 1, 2 and 3 mm off the center."""
+    from magfin.backbone import fig3_data
+
+    return fig3_data(model, contact_distance=design.contact).plot()
+
+
+@register("fig4")
+def fig4(design: Design, model: Model) -> Figure:
+    """Paper Fig. 4: power spectra of the Fig. 3 orbits (20 s records), backbone inset."""
+    from magfin.backbone import fig4_data
+
+    return fig4_data(model, contact_distance=design.contact).plot()

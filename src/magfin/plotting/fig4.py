@@ -1,0 +1,69 @@
+"""Paper Fig. 4: power spectra of the undamped orbits and the backbone (inset)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from magfin.plotting.style import CYCLE, MM, PAGE, REFERENCE, new_figure, style
+
+if TYPE_CHECKING:
+    from magfin.backbone import Fig4Data
+
+#: Power spectral density axis unit: mm^2/Hz.
+_PSD = MM * MM
+
+
+def plot_fig4(data: Fig4Data) -> Figure:
+    """Power spectra of the Fig. 3 orbits; inset: main frequency against amplitude.
+
+    Parameters
+    ----------
+    data
+        Output of :func:`magfin.backbone.fig4_data`.
+
+    Returns
+    -------
+    Figure
+        One axes (PSD in mm^2/Hz against Hz, log scale) with the inset as its child axes.
+    """
+    sp = data.spectra
+    fig = new_figure(PAGE, 3.0)
+    with style():
+        ax = fig.subplots()
+        f_top = 4.5 * float(np.max(sp.exact_hz))
+        keep = sp.freqs <= f_top
+        for i, (a, f) in enumerate(zip(sp.amplitude, sp.frequency_hz, strict=True)):
+            c = CYCLE[i % len(CYCLE)]
+            ax.semilogy(sp.freqs[keep], _PSD * sp.power[i, keep], color=c,
+                        label=f"$A$ = {MM * a:.3g} mm: main component {f:.3f} Hz")
+            ax.axvline(f, color=c, lw=0.5, ls=":")
+        peak = float(np.max(sp.power))
+        ax.set_ylim(_PSD * peak * 1e-9, _PSD * peak * 5)
+        ax.set_xlim(0, f_top)
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel("power spectral density of $x$ (mm$^2$/Hz)")
+        ax.set_title(f"Hann window, record {sp.t_sim:.3g} s (resolution "
+                     f"{sp.resolution_hz:.3g} Hz); odd harmonics from the magnets' nonlinearity")
+        ax.legend(loc="lower left", fontsize=6)
+
+        ins = ax.inset_axes((0.60, 0.50, 0.38, 0.44))
+        bb = data.backbone
+        ins.plot(MM * bb.amplitude, bb.frequency_hz, color=REFERENCE, lw=1.0,
+                 label="exact (quadrature)")
+        ins.errorbar(MM * data.inset.amplitude, data.inset.frequency_hz,
+                     yerr=data.inset.resolution_hz / 2, fmt="s", ms=2.5, color="k", mfc="white",
+                     mew=0.7, elinewidth=0.6, capsize=1.5,
+                     label="spectral peak ($\\pm$ half bin)")
+        for i, (a, f) in enumerate(zip(sp.amplitude, sp.frequency_hz, strict=True)):
+            ins.plot([MM * a], [f], "o", color=CYCLE[i % len(CYCLE)], ms=3.5)
+        for lim in data.limits:
+            ins.axvline(MM * lim, color=REFERENCE, lw=0.5, ls="--")
+        ins.set_xlabel("amplitude $A$ (mm)", fontsize=6, labelpad=1)
+        ins.set_ylabel("main frequency (Hz)", fontsize=6, labelpad=1)
+        ins.tick_params(labelsize=6, pad=1)
+        ins.set_ylim(0, 1.1 * float(np.max(bb.frequency_hz)))
+        ins.legend(loc="lower center", fontsize=5)
+    return fig
