@@ -163,6 +163,17 @@ def test_logarithmic_growth_at_separatrix(model: Model, asym: Model, which: str)
     assert slope == pytest.approx(-(4 if which == "symmetric" else 2) / lam, rel=1e-3)
 
 
+def test_symmetric_shortcut_matches_general_path(model: Model) -> None:
+    # A third magnet with c = 0 changes nothing physically but makes the design "asymmetric",
+    # so both halves of the orbit and the other turning point are computed separately.
+    m3 = Model(k=model.k, c=(*model.c, 0.0), positions=(*model.positions, 0.05))
+    assert model.is_symmetric and not m3.is_symmetric
+    amps = np.array([1e-4, 1e-3, -2e-3, 3.4e-3])
+    a, b = exact_period(model, amps), exact_period(m3, amps)
+    np.testing.assert_allclose(a.period, b.period, rtol=1e-14)
+    np.testing.assert_allclose(a.turning_left, b.turning_left, rtol=1e-14)
+
+
 def test_error_beyond_separatrix(model: Model) -> None:
     lim = _limits(model)
     for bad in (lim[1], 1.01 * lim[0], float("nan")):

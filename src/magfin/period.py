@@ -17,13 +17,20 @@ where ``W(s) = V(x* + s) - V(x*)`` (J/kg). Two things keep the error at rounding
 * No cancellation in ``W(a) - W(s)``. The spring gives ``k a^2 sin^2(phi)/2`` exactly; each magnet
   term is written with its tangent at the center removed, ``phi_p(u) = (1+u)^p - 1 - p u`` with
   ``p = 1 - alpha``, and the difference ``phi_p(u + h) - phi_p(u)`` is rearranged into two terms of
-  one sign (:meth:`_Power.increment`), evaluated by a power series for small arguments and by
-  ``expm1``/``log1p`` otherwise. The result has full relative accuracy for amplitudes down to the
-  underflow limit and at nodes next to the turning point.
+  one sign (:meth:`_Power.increment`), evaluated in closed form for integer alpha (a rational
+  function whose numerator has positive coefficients), otherwise by a power series for small
+  arguments and ``expm1``/``log1p`` beyond. The result keeps full relative accuracy for tiny
+  amplitudes and at the nodes next to the turning point.
 * The separatrix. Close to a saddle the integrand has a near singularity just beyond the turning
   point (at ``phi ≈ i eps`` with ``eps ~ sqrt(distance to the saddle / amplitude)``), which is where
   the period's logarithmic growth comes from. The nodes are mapped by ``phi = eps sinh(tau)``,
-  which resolves that scale with a number of nodes growing only like ``log(1/eps)``.
+  which resolves that scale with a number of nodes growing only like ``log(1/eps)``; the maps
+  come from a cached table of scales 2^(1/4) apart.
+
+Closer to the separatrix than about 1e-4 of its distance, the error is set by the problem, not the
+quadrature: T depends on A with condition number ~ 2 |A|/(lambda T d) (d the distance of the
+turning point from the saddle, lambda the saddle's eigenvalue), so the rounding of A itself moves
+T by ~1e-11 relative at d = 1e-6 |A|.
 
 :func:`natural_frequency` is the reciprocal of the period in Hz.
 """
@@ -44,8 +51,10 @@ from magfin.model import Model
 
 FloatArray = NDArray[np.float64]
 
-#: Gauss-Legendre nodes per side of the center. Measured (tests/test_backbone.py): relative error
-#: below 1e-13 for |A| up to 0.99 of the separatrix and below 1e-11 at 1 - 1e-9 of it.
+#: Gauss-Legendre nodes per side of the center. Measured: relative error <= 2e-13 against an
+#: independent quadrature for |A| up to 0.99 of the separatrix (tests/test_backbone.py), 5e-11
+#: against DOP853 simulations (benchmarks/bench_backbone.py); 16 nodes already reach 1e-13 up to
+#: 0.9 of it.
 NODES = 24
 #: Below this |t| the remainder (1+t)^p - 1 - p t is summed as a series: there the closed form
 #: loses ~ 2/(alpha |t|) ulps to cancellation, and 24 terms reach 1e-16 for alpha up to ~12.
@@ -393,7 +402,11 @@ def exact_period(model: Model, amplitudes: ArrayLike, *, nodes: int = NODES,
     nz = amp != 0
     b = np.zeros_like(amp)
     period = np.full_like(amp, 2 * np.pi / math.sqrt(an.center.det))
-    if np.any(nz):
+    if np.any(nz) and model.is_symmetric and xc == 0:
+        # W is even: the orbit is symmetric and both halves are the same integral
+        b[nz] = -amp[nz]
+        period[nz] = 2 * _side_period(well, amp[nz], nodes)
+    elif np.any(nz):
         b[nz] = _other_turning_point(well, amp[nz], limits)
         halves = _side_period(well, np.concatenate([amp[nz], b[nz]]), nodes)
         period[nz] = halves[: halves.size // 2] + halves[halves.size // 2:]
