@@ -71,7 +71,7 @@ def paper_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_paper_report_files(paper_report: Path) -> None:
     summary = json.loads((paper_report / "summary.json").read_text())
     drawn = [n for n, why in summary["figures"].items() if why is None]
-    assert set(summary["figures"]) == {f"fig{i}" for i in range(1, 7)}
+    assert drawn == [f"fig{i}" for i in range(1, 7)]  # the paper's design gets every figure
     for name in drawn:
         for ext in ("png", "svg"):
             assert (paper_report / f"{name}.{ext}").stat().st_size > 1000
@@ -200,7 +200,12 @@ def test_no_center_design_still_reports(tmp_path: Path) -> None:
     assert "This design has no center" in (out / "report.md").read_text()
 
 
-def test_amplitude_beyond_the_saddles(tmp_path: Path) -> None:
+def test_amplitude_beyond_the_saddles(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from magfin import report
+
+    # Figs. 2 and 5 do not depend on the amplitude: leave them out to keep the test short
+    monkeypatch.setattr(report, "FIGURE_SPECS", tuple(s for s in report.FIGURE_SPECS
+                                                      if s.name not in ("fig2", "fig5")))
     design = tmp_path / "narrow.toml"
     design.write_text(NARROW_TOML)
     out = tmp_path / "out"
@@ -208,7 +213,12 @@ def test_amplitude_beyond_the_saddles(tmp_path: Path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert any("lies beyond" in n for n in summary["notices"])
     assert "lies beyond" in summary["figures"]["fig6"]
-    assert summary["figures"]["fig1"] is None and summary["figures"]["fig5"] is None
+    assert summary["figures"]["fig1"] is None
+    # Figs. 3 and 4 adapt: the default 1, 2, 3 mm are scaled into the well, 3 mm -> 0.85 x 1.70
+    for name in ("fig3", "fig4"):
+        assert summary["figures"][name] is None and (out / f"{name}.png").is_file()
+        note = next(n for n in summary["notices"] if n.startswith(f"Fig. {name[3:]} is drawn"))
+        assert "1.45 mm" in note
     assert not (out / "control.json").exists() and not (out / "fig6.png").exists()
     k = rows_by_key(out, "key_numbers")
     assert 0 < k["saddle_right"]["magfin"] < 2e-3

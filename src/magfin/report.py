@@ -41,6 +41,7 @@ from magfin.report_doc import (
 )
 from magfin.report_sections import (
     RunState,
+    adapted_figure,
     backbone_section,
     check_reference_amplitude,
     control_section,
@@ -76,7 +77,6 @@ class FigureSpec:
     title: str
     caption: str
     needs_center: bool = False
-    needs_amplitude: bool = False
 
 
 FIGURE_SPECS = (
@@ -104,7 +104,7 @@ FIGURE_SPECS = (
                "three different initial conditions close to the desired amplitude. On top the "
                "results without damping and below them, with damping ratio of Q = 0.5, which "
                "gives an unfeasible solenoid. The reference trajectory is dashed.",
-               needs_center=True, needs_amplitude=True),
+               needs_center=True),
 )
 
 
@@ -181,19 +181,17 @@ def _status(run: RunState) -> None:
             "sizing) are left out.")
     if run.amplitude_problem is not None:
         run.notices.append(run.amplitude_problem)
+    for name, note in run.figure_notes.items():
+        run.notices.append(f"Fig. {name[3:]} is {note}")
 
 
 def _figure(run: RunState, spec: FigureSpec) -> None:
     reason = None
     if spec.needs_center and run.analysis.center is None:
         reason = "it needs a center, and this design has none"
-    elif spec.needs_amplitude and run.amplitude_problem is not None:
-        reason = run.amplitude_problem
-    elif spec.name not in FIGURES:
-        reason = "its maker is not part of this magfin build"
-    if reason is None:
+    else:
         try:
-            fig = FIGURES[spec.name](run.design, run.model)
+            fig = adapted_figure(run, spec.name) or FIGURES[spec.name](run.design, run.model)
         except MagfinError as exc:
             reason = f"it does not apply to this design: it needs {exc.allowed}"
         else:
@@ -261,7 +259,9 @@ def _document(run: RunState, keys: list[Comparison], seconds: float) -> list[Blo
         blocks.append(Heading(f"Fig. {spec.name[3:]}: {spec.title}", 3))
         reason = run.figures[spec.name]
         if reason is None:
-            blocks.append(FigureBlock(spec.name, f"Paper: {spec.caption}"))
+            note = run.figure_notes.get(spec.name)
+            blocks.append(FigureBlock(spec.name, f"Paper: {spec.caption}"
+                                      + ("" if note is None else f" magfin: {note}")))
         else:
             blocks.append(Para(f"Not drawn: {reason}.", note=True))
     for name in ("backbone", "control", "solenoid"):

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from magfin.control import DEFAULT_AMPLITUDE, DEFAULT_GAINS, PAPER_STARTS, check_amplitude
 from magfin.design import Design
@@ -28,6 +29,11 @@ from magfin.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable, turns_ver
 #: Where the report's digest of the backbone table samples it, as fractions of the distance to
 #: the separatrix (the CSV holds every point).
 DIGEST_FRACTIONS = np.array([0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99, 0.999])
+
+#: Where Figs. 3 and 4 put their largest amplitude, as a fraction of the distance to the
+#: separatrix, on a design too narrow for magfin's default amplitudes (the paper's design has
+#: 3 mm / 3.48 mm = 0.86).
+ADAPTED_REACH = 0.85
 
 
 @dataclass
@@ -54,6 +60,8 @@ class RunState:
         Turns per coil by damping ratio (the paper's method), once the coils are sized.
     amplitude_problem
         Why the reference amplitude cannot be tracked on this design, or None.
+    figure_notes
+        What a figure does differently on this design (e.g. adapted amplitudes), by name.
     timings
         Seconds per step.
     """
@@ -69,6 +77,7 @@ class RunState:
     assumptions: list[Assumption] = field(default_factory=list)
     turns: dict[float, float] | None = None
     amplitude_problem: str | None = None
+    figure_notes: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
 
     def write(self, name: str, text: str, what: str) -> None:
@@ -89,9 +98,12 @@ def check_reference_amplitude(run: RunState) -> None:
     try:
         check_amplitude(run.model.replace(gamma=0.0), DEFAULT_AMPLITUDE, run.design.contact)
     except MagfinError as exc:
+        lim = run.analysis.amplitude_limits
+        bound = (f"releases from the center stay bounded between {1e3 * lim[0]:+.4g} and "
+                 f"{1e3 * lim[1]:+.4g} mm" if lim is not None else exc.allowed)
         run.amplitude_problem = (
             f"The reference amplitude A = {1e3 * DEFAULT_AMPLITUDE:g} mm (magfin's default for "
-            f"Fig. 6) lies beyond this design's bounded orbits ({exc.allowed}). Fig. 6, the "
+            f"Fig. 6) lies beyond this design's bounded orbits: {bound}. Fig. 6, the "
             "closed-loop metrics and the coil sizing are left out.")
 
 
@@ -124,8 +136,10 @@ def control_section(run: RunState, pending: Future[SolenoidTable] | None) -> Non
                    f"{FILL_FACTOR:g}", "magfin.solenoid.FILL_FACTOR"),
     ]
     if pending is None:
-        run.figures["fig6"] = ("it needs a center, and this design has none"
-                               if run.analysis.center is None else run.amplitude_problem)
+        run.figures["fig6"] = (
+            "it needs a center, and this design has none" if run.analysis.center is None else
+            f"the reference amplitude A = {1e3 * DEFAULT_AMPLITUDE:g} mm lies beyond this "
+            "design's bounded orbits")
         return
     table = pending.result()
     runs = table.rows[0].runs
@@ -229,6 +243,32 @@ def backbone_section(run: RunState) -> None:
                               f"{table.frequencies_hz[i] / f0:.4g}") for i in picks),
                        "A few rows of the table", f"{stem}.csv")]
     run.sections["backbone"] = blocks
+
+
+def adapted_figure(run: RunState, name: str) -> Figure | None:
+    """Figs. 3 and 4 at amplitudes that fit this design's well, when magfin's defaults do not.
+
+    The default release amplitudes keep their ratios and are scaled so that the largest lies at
+    :data:`ADAPTED_REACH` of the distance to the separatrix on the positive side; the change is
+    recorded in ``run.figure_notes``. Returns None when the defaults fit (the maker draws them).
+    """
+    from magfin.backbone import fig3_data, fig4_data
+
+    make: Any = {"fig3": fig3_data, "fig4": fig4_data}.get(name)
+    lim = run.analysis.amplitude_limits
+    if make is None or lim is None:
+        return None
+    amps = np.asarray(_default(make, "amplitudes"), dtype=float)
+    if amps.max() < lim[1] and amps.min() > lim[0]:
+        return None
+    scaled = amps * (ADAPTED_REACH * lim[1] / amps.max())
+    run.figure_notes[name] = (
+        "drawn at A = " + ", ".join(f"{1e3 * a:.3g}" for a in scaled) + " mm: magfin's default "
+        "amplitudes (" + ", ".join(f"{1e3 * a:g}" for a in amps) + " mm) reach beyond this "
+        f"design's separatrix at {1e3 * lim[1]:+.4g} mm, so they are scaled to end at "
+        f"{ADAPTED_REACH:g} of it.")
+    fig: Figure = make(run.model, scaled, contact_distance=run.design.contact).plot()
+    return fig
 
 
 def _default(fn: Any, name: str) -> Any:
