@@ -240,6 +240,13 @@ def _document(run: RunState, keys: list[Comparison], seconds: float) -> list[Blo
     summary = [f"Figures drawn: {', '.join(drawn) or 'none'}."]
     if left:
         summary.append("Figures left out: " + "; ".join(left) + ".")
+    compared = [c for c in (*table1(d, run.model), *keys) if c.matches_print is not None]
+    off = [f"{c.quantity} ({c.cells()[3]} {c.display_unit or c.unit} against {c.paper_text})"
+           for c in compared if not c.matches_print]
+    summary.append(f"Of {len(compared)} numbers the paper prints, {len(compared) - len(off)} "
+                   "agree with magfin's to the paper's printed digits"
+                   + (": all of them." if not off else "; these do not: " + "; ".join(off)
+                      + "."))
     by_key = {k.key: k for k in keys}
     for key in ("saddle_left", "saddle_right", "small_amplitude_frequency", "turns_Q0",
                 "turns_Q0.2"):
@@ -281,7 +288,8 @@ def _document(run: RunState, keys: list[Comparison], seconds: float) -> list[Blo
     steps = ", ".join(f"{k} {v:.1f} s" for k, v in run.timings.items())
     blocks += [Heading("How this report was made"),
                Para(f"magfin reproduce{'' if d.name == 'paper' else ' --design FILE'} --out DIR; "
-                    f"{seconds:.1f} s in all ({steps}).")]
+                    f"{seconds:.1f} s in all; the closed-loop runs ran in a second process "
+                    f"while the figures were drawn. Steps: {steps}.")]
     return blocks
 
 

@@ -203,7 +203,8 @@ def key_numbers(model: Model, analysis: EquilibriumAnalysis,
                                PAPER_TURNS if inside else None,
                                "[600, 1000] for Q in [0, 0.2]" if inside
                                else "'too many turns'" if q > PAPER_TURNS_DAMPING[1] else "",
-                               "turns per coil at the current limit"))
+                               "turns per coil at the current limit, at the point of peak "
+                               "control force (the paper's method)", display_unit="turns"))
     return tuple(rows)
 
 
