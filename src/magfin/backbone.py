@@ -28,10 +28,10 @@ from scipy.interpolate import CubicSpline
 from magfin.equilibria import EquilibriumAnalysis, analyse
 from magfin.errors import MagfinError, check_finite
 from magfin.model import Model, potential
-from magfin.period import NODES, Backbone, exact_period, natural_frequency
+from magfin.period import NODE_SCHEDULE, Backbone, exact_period, natural_frequency
 from magfin.simulate import DEFAULT_CONTACT, simulate
 
-__all__ = ["NODES", "Backbone", "Fig3Data", "Fig4Data", "FrequencyTable", "Spectrum",
+__all__ = ["NODE_SCHEDULE", "Backbone", "Fig3Data", "Fig4Data", "FrequencyTable", "Spectrum",
            "exact_period", "fig3_data", "fig4_data", "natural_frequency", "spectral_frequency"]
 
 FloatArray = NDArray[np.float64]

@@ -51,11 +51,6 @@ from magfin.model import Model
 
 FloatArray = NDArray[np.float64]
 
-#: Gauss-Legendre nodes per side of the center. Measured: relative error <= 2e-13 against an
-#: independent quadrature for |A| up to 0.99 of the separatrix (tests/test_backbone.py), 5e-11
-#: against DOP853 simulations (benchmarks/bench_backbone.py); 16 nodes already reach 1e-13 up to
-#: 0.9 of it.
-NODES = 24
 #: Below this |t| the remainder (1+t)^p - 1 - p t is summed as a series: there the closed form
 #: loses ~ 2/(alpha |t|) ulps to cancellation, and 24 terms reach 1e-16 for alpha up to ~12.
 _SERIES_BELOW = 0.05
@@ -66,6 +61,13 @@ _EPS_MAX = 1.0
 #: precision can place an amplitude).
 _LEVELS_PER_OCTAVE = 4
 _LEVELS = 200
+#: Gauss-Legendre nodes per side of the center, by map level (how close the turning point is to
+#: a saddle: level 2 is about 0.9 of the separatrix, level 10 about 0.99): (last level, nodes).
+#: Chosen where the error against 80 nodes falls below 2e-14 on eight designs (alpha 3.5 to 6,
+#: asymmetric, near critical). Measured: relative error <= 2e-13 against an independent quadrature
+#: for |A| up to 0.99 of the separatrix (tests/test_backbone.py), 5e-11 against DOP853 simulations
+#: (benchmarks/bench_backbone.py).
+NODE_SCHEDULE = ((3, 16), (7, 20), (_LEVELS, 24))
 #: Integer force exponents up to this use the closed-form remainder.
 _MAX_INTEGER_EXPONENT = 16
 
@@ -348,7 +350,7 @@ def _other_turning_point(well: _Well, amp: FloatArray, limits: tuple[float, floa
     return b
 
 
-def _side_period(well: _Well, a: FloatArray, n: int) -> FloatArray:
+def _side_period(well: _Well, a: FloatArray, nodes: int | None) -> FloatArray:
     """sqrt(2) ∫_0^{pi/2} |a| sin phi / sqrt(W(a) - W(a cos phi)) dphi for each a (s)."""
     # W has a double root just beyond a turning point close to a saddle, at distance delta from it
     # along s, i.e. at phi ≈ i sqrt(2 delta/|a|); the sinh map puts nodes on that scale.
@@ -358,14 +360,26 @@ def _side_period(well: _Well, a: FloatArray, n: int) -> FloatArray:
         delta = np.where(w2 < 0, 2 * w1 / -w2, np.inf)
         eps = np.minimum(np.sqrt(2 * delta / np.abs(a)), _EPS_MAX)
     lev = _map_level(eps)
+    if nodes is not None:
+        return _mapped_rule(well, a, lev, nodes)
+    out = np.empty_like(a)
+    low = -1
+    for top, n in NODE_SCHEDULE:
+        group = (lev > low) & (lev <= top)
+        low = top
+        if np.any(group):
+            out[group] = _mapped_rule(well, a[group], lev[group], n)
+    return out
+
+
+def _mapped_rule(well: _Well, a: FloatArray, lev: NDArray[np.intp], n: int) -> FloatArray:
     cos_t, sin_t, vers_t, w_t = _node_tables(n)
-    cos_phi, sin_phi, weight = cos_t[lev], sin_t[lev], w_t[lev]
-    aa = a[:, None]
-    gap = well.difference(aa, cos_phi, sin_phi, vers_t[lev])
-    return np.asarray(math.sqrt(2) * np.abs(a) * np.sum(sin_phi * weight / np.sqrt(gap), axis=1))
+    sin_phi = sin_t[lev]
+    gap = well.difference(a[:, None], cos_t[lev], sin_phi, vers_t[lev])
+    return np.asarray(math.sqrt(2) * np.abs(a) * np.sum(sin_phi * w_t[lev] / np.sqrt(gap), axis=1))
 
 
-def exact_period(model: Model, amplitudes: ArrayLike, *, nodes: int = NODES,
+def exact_period(model: Model, amplitudes: ArrayLike, *, nodes: int | None = None,
                  analysis: EquilibriumAnalysis | None = None) -> Backbone:
     """Period of the conservative orbit released at rest from ``x* + A``, by quadrature.
 
@@ -378,7 +392,8 @@ def exact_period(model: Model, amplitudes: ArrayLike, *, nodes: int = NODES,
         must lie strictly inside ``analyse(model).amplitude_limits``. A = 0 gives the
         small-amplitude period 2 pi/sqrt(Det(x*)).
     nodes
-        Gauss-Legendre nodes per side of the center.
+        Gauss-Legendre nodes per side of the center; default: by distance to the separatrix
+        (:data:`NODE_SCHEDULE`).
     analysis
         ``analyse(model)``, if already at hand (saves the fixed-point search).
 
@@ -419,6 +434,6 @@ def exact_period(model: Model, amplitudes: ArrayLike, *, nodes: int = NODES,
 def natural_frequency(model: Model, amplitude: float) -> float:
     """Natural frequency (Hz) of the undamped orbit released at rest from ``x* + amplitude`` (m).
 
-    Relative accuracy 1e-10 or better up to 0.99 of the separatrix (see :data:`NODES`).
+    Relative accuracy 1e-10 or better up to 0.99 of the separatrix (see :data:`NODE_SCHEDULE`).
     """
     return float(exact_period(model, [amplitude]).frequency_hz[0])
