@@ -31,8 +31,9 @@ from magfin.model import Model, potential
 from magfin.period import NODE_SCHEDULE, Backbone, exact_period, natural_frequency
 from magfin.simulate import DEFAULT_CONTACT, simulate
 
-__all__ = ["NODE_SCHEDULE", "Backbone", "Fig3Data", "Fig4Data", "FrequencyTable", "Spectrum",
-           "exact_period", "fig3_data", "fig4_data", "natural_frequency", "spectral_frequency"]
+__all__ = ["NODE_SCHEDULE", "PAPER_AMPLITUDES", "Backbone", "Fig3Data", "Fig4Data",
+           "FrequencyTable", "Spectrum", "exact_period", "fig3_data", "fig4_data",
+           "figure_amplitudes", "natural_frequency", "spectral_frequency"]
 
 FloatArray = NDArray[np.float64]
 
@@ -431,6 +432,21 @@ class FrequencyTable:
 
 # --------------------------------------------------------------------------- figure data
 
+#: The release amplitudes of Figs. 3-4 (m): the paper does not give them; 1, 2 and 3 mm span the
+#: paper design's well (saddles at +-3.48 mm) from nearly linear to strongly softened.
+PAPER_AMPLITUDES = (1e-3, 2e-3, 3e-3)
+
+
+def figure_amplitudes(model: Model) -> tuple[float, ...]:
+    """:data:`PAPER_AMPLITUDES` if they fit inside the separatrix on the +x side, otherwise 0.3,
+    0.6 and 0.9 of the smaller separatrix distance (m)."""
+    _, _, limits = _center_and_limits(model)
+    if PAPER_AMPLITUDES[-1] < limits[1]:
+        return PAPER_AMPLITUDES
+    reach = min(-limits[0], limits[1])
+    return (0.3 * reach, 0.6 * reach, 0.9 * reach)
+
+
 @dataclass(frozen=True, eq=False)
 class Fig3Data:
     """Phase-space trajectories and time series of the undamped fin (paper Fig. 3).
@@ -474,7 +490,7 @@ def fig3_data(model: Model, amplitudes: ArrayLike = (1e-3, 2e-3, 3e-3), *, t_end
               contact_distance: float = DEFAULT_CONTACT) -> Fig3Data:
     """Simulate the undamped orbits released at rest from ``x* + A`` for ``t_end`` (s).
 
-    Default amplitudes 1, 2 and 3 mm: for the paper's design (saddles at +-3.48 mm) they span
+    Default amplitudes 1, 2 and 3 mm (:data:`PAPER_AMPLITUDES`): for the paper's design they span
     the well from nearly linear (2.23 Hz) to strongly softened (1.61 Hz).
     """
     t_end = check_finite("t-end", t_end, positive=True, unit="s")

@@ -43,15 +43,16 @@ def write_figure(fig: Figure, out_dir: Path, name: str) -> list[Path]:
 
 @register("fig3")
 def fig3(design: Design, model: Model) -> Figure:
-    """Paper Fig. 3: undamped orbits released at rest from 1, 2 and 3 mm off the center."""
-    from magfin.backbone import fig3_data
+    """Paper Fig. 3: undamped orbits released at rest from 1, 2 and 3 mm off the center (or from
+    0.3, 0.6, 0.9 of the separatrix distance where 3 mm does not fit)."""
+    from magfin.backbone import fig3_data, figure_amplitudes
 
-    return fig3_data(model, contact_distance=design.contact).plot()
+    return fig3_data(model, figure_amplitudes(model), contact_distance=design.contact).plot()
 
 
 @register("fig4")
 def fig4(design: Design, model: Model) -> Figure:
     """Paper Fig. 4: power spectra of the Fig. 3 orbits (20 s records), backbone inset."""
-    from magfin.backbone import fig4_data
+    from magfin.backbone import fig4_data, figure_amplitudes
 
-    return fig4_data(model, contact_distance=design.contact).plot()
+    return fig4_data(model, figure_amplitudes(model), contact_distance=design.contact).plot()

@@ -45,8 +45,8 @@ def plot_fig4(data: Fig4Data) -> Figure:
         ax.set_xlim(0, f_top)
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("power spectral density of $x$ (mm$^2$/Hz)")
-        ax.set_title(f"Hann window, record {sp.t_sim:.3g} s (resolution "
-                     f"{sp.resolution_hz:.3g} Hz); odd harmonics from the magnets' nonlinearity")
+        ax.set_title(f"power spectra of $x(t)$: Hann window, {sp.t_sim:.3g} s record, "
+                     f"resolution {sp.resolution_hz:.3g} Hz")
         ax.legend(loc="lower left", fontsize=6)
 
         ins = ax.inset_axes((0.60, 0.50, 0.38, 0.44))
@@ -61,7 +61,7 @@ def plot_fig4(data: Fig4Data) -> Figure:
             ins.plot([MM * a], [f], "o", color=CYCLE[i % len(CYCLE)], ms=3.5)
         for lim in data.limits:
             ins.axvline(MM * lim, color=REFERENCE, lw=0.5, ls="--")
-        ins.set_xlabel("amplitude $A$ (mm)", fontsize=6, labelpad=1)
+        ins.set_xlabel("release displacement $A$ from the center (mm)", fontsize=6, labelpad=1)
         ins.set_ylabel("main frequency (Hz)", fontsize=6, labelpad=1)
         ins.tick_params(labelsize=6, pad=1)
         ins.set_ylim(0, 1.1 * float(np.max(bb.frequency_hz)))
