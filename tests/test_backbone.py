@@ -219,6 +219,18 @@ def test_simulated_periods_asymmetric(asym: Model, amp: float) -> None:
     assert _simulated_period(asym, xc + amp, t_exact) == pytest.approx(t_exact, rel=1e-8)
 
 
+@pytest.mark.parametrize("amp", [1e-3, -4e-3])
+def test_simulated_periods_repelling_magnets(model: Model, amp: float) -> None:
+    # repelling magnets: no saddles (the well is bounded by the magnets), the frequency rises
+    # with the amplitude, and the center sits off 0 because the magnets differ
+    m = model.replace(c=(-1e-9, -2e-9))
+    an = analyse(m)
+    assert an.amplitude_limits is None and an.center is not None
+    t_exact = exact_period(m, [amp]).period[0]
+    assert t_exact < 2 * np.pi / math.sqrt(an.center.det)
+    assert _simulated_period(m, an.center.x + amp, t_exact) == pytest.approx(t_exact, rel=1e-8)
+
+
 def test_turning_points_and_energy(asym: Model) -> None:
     xc = analyse(asym).center.x  # type: ignore[union-attr]
     bb = exact_period(asym, [2e-3, -1.5e-3])
@@ -369,6 +381,16 @@ def test_cli_json_is_to_dict(model: Model, capsys: pytest.CaptureFixture[str]) -
     amps = [p["amplitude"] for p in json.loads(out)["points"]]
     assert code == 0 and len(amps) == 4 and amps == sorted(amps)
     assert amps[-1] == pytest.approx(0.99 * _limits(model)[1], rel=1e-12)
+
+
+def test_cli_spectral(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = _run(capsys, "backbone", "--method", "spectral", "--amplitudes", "2e-3",
+                        "--t-sim", "5", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["resolution_hz"] == pytest.approx(0.2, rel=1e-3)
+    p = d["points"][0]
+    assert abs(p["frequency_hz"] - p["exact_frequency_hz"]) <= 0.01 * d["resolution_hz"]
+    assert p["error_hz"] == pytest.approx(p["frequency_hz"] - p["exact_frequency_hz"], abs=1e-15)
 
 
 def test_cli_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
