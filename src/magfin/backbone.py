@@ -144,11 +144,13 @@ def spectral_frequency(model: Model, amplitudes: ArrayLike, *, t_sim: float = 20
     f0 = 1 / exact_period(model, [0.0]).period[0]
     fs = max(64.0, 64 * f0) if sample_rate is None else check_finite(
         "sample-rate", sample_rate, positive=True, unit="Hz")
-    if fs < 4 * f0:
-        raise MagfinError("sample-rate", fs, f"at least 4 samples per period: >= {4 * f0:.6g} Hz")
+    f_lo = min(f0, float(exact.frequency_hz.min()))
+    f_hi = max(f0, float(exact.frequency_hz.max()))
+    if fs < 4 * f_hi:
+        raise MagfinError("sample-rate", fs, f"at least 4 samples per period: >= {4 * f_hi:.6g} Hz")
     n = round(t_sim * fs)
-    if t_sim * f0 < 4:
-        raise MagfinError("t-sim", t_sim, f"a record of at least 4 periods: >= {4 / f0:.6g} s")
+    if t_sim * f_lo < 4:
+        raise MagfinError("t-sim", t_sim, f"a record of at least 4 periods: >= {4 / f_lo:.6g} s")
     if np.any(exact.amplitude == 0):
         raise MagfinError("amplitude", 0.0, "nonzero release displacements (m): the orbit at "
                           "rest has no spectrum")
