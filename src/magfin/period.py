@@ -326,7 +326,12 @@ def _other_turning_point(well: _Well, amp: FloatArray, limits: tuple[float, floa
     e = well.value(amp)
     far = np.where(amp > 0, limits[0], limits[1])
     near = np.zeros_like(amp)
-    b = np.clip(-amp, np.minimum(far, near), np.maximum(far, near))
+    # start from the cubic-well estimate: W = w2 s^2/2 + w3 s^3/6 gives b = -A - w3 A^2/(3 w2)
+    w2 = float(well.curvature(np.zeros(1))[0])
+    a = well.alpha
+    w3 = sum(ci * a * (a + 1) * math.copysign(abs(d) ** (-a - 2), d)
+             for ci, d in zip(well.c, well.dist, strict=True))
+    b = np.clip(-amp - w3 / (3 * w2) * amp * amp, np.minimum(far, near), np.maximum(far, near))
     tiny = 8 * np.finfo(float).eps
     act = np.arange(amp.size)
     for _ in range(200):
@@ -431,9 +436,12 @@ def exact_period(model: Model, amplitudes: ArrayLike, *, nodes: int | None = Non
                     energy=energy, center=xc)
 
 
-def natural_frequency(model: Model, amplitude: float) -> float:
+def natural_frequency(model: Model, amplitude: float, *,
+                      analysis: EquilibriumAnalysis | None = None) -> float:
     """Natural frequency (Hz) of the undamped orbit released at rest from ``x* + amplitude`` (m).
 
     Relative accuracy 1e-10 or better up to 0.99 of the separatrix (see :data:`NODE_SCHEDULE`).
+    Each call runs ``analyse(model)`` (~10 ms) unless ``analysis`` is given; for many amplitudes
+    pass them all to :func:`exact_period` at once.
     """
-    return float(exact_period(model, [amplitude]).frequency_hz[0])
+    return float(exact_period(model, [amplitude], analysis=analysis).frequency_hz[0])
