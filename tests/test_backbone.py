@@ -141,6 +141,23 @@ def test_against_reference_quadrature(model: Model, asym: Model, frac_alpha: Mod
     np.testing.assert_allclose(exact_period(m, amps).period, ref, rtol=1e-11)
 
 
+@settings(max_examples=12, deadline=None)
+@given(alpha=st.floats(1.5, 8.0), r1=st.floats(0.05, 0.9), r2=st.floats(0.05, 0.9),
+       rb=st.floats(-0.1, 0.1), frac=st.floats(0.3, 0.95), side=st.sampled_from([0, 1]))
+def test_random_designs_against_reference(model: Model, alpha: float, r1: float, r2: float,
+                                          rb: float, frac: float, side: int) -> None:
+    # any alpha > 1, unequal magnets, bias: c_i a fraction of the symmetric critical value so that
+    # a center exists. Off-line over 117 such cases the largest difference was 1.6e-12; the
+    # issue's target, 1e-10, is the tolerance.
+    crit = 0.01 ** (alpha + 1) / (2 * alpha) * model.k
+    m = model.replace(alpha=alpha, c=(r1 * crit, r2 * crit), bias=rb * crit)
+    lim = analyse(m).amplitude_limits
+    assume(lim is not None)
+    assert lim is not None
+    amp = frac * lim[side]
+    assert exact_period(m, [amp]).period[0] == pytest.approx(_reference_period(m, amp), rel=1e-10)
+
+
 # ---------------------------------------------------------------- the separatrix
 
 
