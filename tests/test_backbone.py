@@ -141,6 +141,23 @@ def test_against_reference_quadrature(model: Model, asym: Model, frac_alpha: Mod
     np.testing.assert_allclose(exact_period(m, amps).period, ref, rtol=1e-11)
 
 
+@settings(max_examples=12, deadline=None)
+@given(alpha=st.floats(1.5, 8.0), r1=st.floats(0.05, 0.9), r2=st.floats(0.05, 0.9),
+       rb=st.floats(-0.1, 0.1), frac=st.floats(0.3, 0.95), side=st.sampled_from([0, 1]))
+def test_random_designs_against_reference(model: Model, alpha: float, r1: float, r2: float,
+                                          rb: float, frac: float, side: int) -> None:
+    # any alpha > 1, unequal magnets, bias: c_i a fraction of the symmetric critical value so that
+    # a center exists. Off-line over 117 such cases the largest difference was 1.6e-12; the
+    # issue's target, 1e-10, is the tolerance.
+    crit = 0.01 ** (alpha + 1) / (2 * alpha) * model.k
+    m = model.replace(alpha=alpha, c=(r1 * crit, r2 * crit), bias=rb * crit)
+    lim = analyse(m).amplitude_limits
+    assume(lim is not None)
+    assert lim is not None
+    amp = frac * lim[side]
+    assert exact_period(m, [amp]).period[0] == pytest.approx(_reference_period(m, amp), rel=1e-10)
+
+
 # ---------------------------------------------------------------- the separatrix
 
 
@@ -217,6 +234,18 @@ def test_simulated_periods_asymmetric(asym: Model, amp: float) -> None:
     # DOP853 at rtol 1e-12 keeps the phase to ~1e-11 per period; Hermite refinement with 500
     # samples per period is good to (h w)^4/384 ~ 1e-10 of a period
     assert _simulated_period(asym, xc + amp, t_exact) == pytest.approx(t_exact, rel=1e-8)
+
+
+@pytest.mark.parametrize("amp", [1e-3, -4e-3])
+def test_simulated_periods_repelling_magnets(model: Model, amp: float) -> None:
+    # repelling magnets: no saddles (the well is bounded by the magnets), the frequency rises
+    # with the amplitude, and the center sits off 0 because the magnets differ
+    m = model.replace(c=(-1e-9, -2e-9))
+    an = analyse(m)
+    assert an.amplitude_limits is None and an.center is not None
+    t_exact = exact_period(m, [amp]).period[0]
+    assert t_exact < 2 * np.pi / math.sqrt(an.center.det)
+    assert _simulated_period(m, an.center.x + amp, t_exact) == pytest.approx(t_exact, rel=1e-8)
 
 
 def test_turning_points_and_energy(asym: Model) -> None:
@@ -369,6 +398,16 @@ def test_cli_json_is_to_dict(model: Model, capsys: pytest.CaptureFixture[str]) -
     amps = [p["amplitude"] for p in json.loads(out)["points"]]
     assert code == 0 and len(amps) == 4 and amps == sorted(amps)
     assert amps[-1] == pytest.approx(0.99 * _limits(model)[1], rel=1e-12)
+
+
+def test_cli_spectral(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = _run(capsys, "backbone", "--method", "spectral", "--amplitudes", "2e-3",
+                        "--t-sim", "5", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["resolution_hz"] == pytest.approx(0.2, rel=1e-3)
+    p = d["points"][0]
+    assert abs(p["frequency_hz"] - p["exact_frequency_hz"]) <= 0.01 * d["resolution_hz"]
+    assert p["error_hz"] == pytest.approx(p["frequency_hz"] - p["exact_frequency_hz"], abs=1e-15)
 
 
 def test_cli_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
