@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
+import os
 import re
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +23,7 @@ import numpy as np
 import pytest
 from numpy.polynomial import Polynomial
 
+import magfin
 from magfin.cli import main
 from magfin.design import Beam, paper_design
 from magfin.equilibria import analyse
@@ -244,7 +251,7 @@ def test_force_replaces_an_earlier_report(tmp_path: Path, monkeypatch: pytest.Mo
 
     # only the cheap figure and no closed loop: this test is about the folder handling
     monkeypatch.setattr(report, "FIGURE_SPECS", report.FIGURE_SPECS[:1])
-    monkeypatch.setattr(report, "start_control", lambda run, pool: None)
+    monkeypatch.setattr(report, "start_control", lambda run: None)
     out = tmp_path / "results"
     assert run_cli(["reproduce", "--out", str(out)]) == 0
     (out / "stale.txt").write_text("from before")
@@ -261,8 +268,25 @@ def test_interrupted_run_leaves_nothing(tmp_path: Path, monkeypatch: pytest.Monk
 
     monkeypatch.setitem(figures.FIGURES, "fig2", interrupted)
     monkeypatch.setattr(report, "FIGURE_SPECS", report.FIGURE_SPECS[:2])
-    monkeypatch.setattr(report, "start_control", lambda run, pool: None)
     assert run_cli(["reproduce", "--out", str(tmp_path / "results")]) == 130
+    assert list(tmp_path.iterdir()) == []
+    # the closed-loop worker, busy when the interrupt came, was stopped too
+    assert multiprocessing.active_children() == []
+
+
+def test_sigterm_leaves_nothing(tmp_path: Path) -> None:
+    out = tmp_path / "results"
+    proc = subprocess.Popen([sys.executable, "-m", "magfin", "reproduce", "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            env={**os.environ, "PYTHONPATH": str(Path(magfin.__file__).parents[1])})
+    # wait until the run is under way (its temporary folder exists), then stop it
+    deadline = time.monotonic() + 30
+    while not any(tmp_path.iterdir()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
     assert list(tmp_path.iterdir()) == []
 
 

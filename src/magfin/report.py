@@ -15,12 +15,10 @@ orbit.
 from __future__ import annotations
 
 import importlib.metadata
-import multiprocessing
 import shutil
 import tempfile
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,7 +26,6 @@ from typing import Any
 from magfin.design import Design, design_to_toml
 from magfin.equilibria import analyse, symmetric_summary
 from magfin.errors import MagfinError
-from magfin.figures import FIGURES, write_figure
 from magfin.report_doc import (
     Block,
     Bullets,
@@ -39,9 +36,9 @@ from magfin.report_doc import (
     to_html,
     to_markdown,
 )
+from magfin.report_figures import FIGURE_SPECS, figure_task, keep_figure
 from magfin.report_sections import (
     RunState,
-    adapted_figure,
     backbone_section,
     check_reference_amplitude,
     control_section,
@@ -67,45 +64,6 @@ PAPER = ('J. P. Carbajal and N. Kuppuswamy, "Magneto-mechanical actuation model 
 SUMMARY = "summary.json"
 
 StepCallback = Callable[[str, int, int], None]
-
-
-@dataclass(frozen=True)
-class FigureSpec:
-    """One of the paper's figures: its caption, and what a design needs for it to make sense."""
-
-    name: str
-    title: str
-    caption: str
-    needs_center: bool = False
-
-
-FIGURE_SPECS = (
-    FigureSpec("fig1", "Set-up", "Schematic of the system described by equations (1). A beam is "
-               "used to model the fin and it is simply supported at two points. The actuation is "
-               "done by means of a combination of permanent magnets and solenoids."),
-    FigureSpec("fig2", "Fixed-point polynomial and phase portraits", "Plot of the polynomial "
-               "defined in (fppoly3) for different values of c/k. The star symbols mark the "
-               "position of the fixed points. The phase portraits to the right show that the "
-               "saddle-nodes define a limit for the amplitude of the orbits."),
-    FigureSpec("fig3", "Undamped trajectories", "Trajectories in phase space and time series for "
-               "the undamped system starting from three different initial condition. The "
-               "frequency of the signal decreases with the amplitude due to the interaction of "
-               "the magnets.", needs_center=True),
-    FigureSpec("fig4", "Natural frequency against amplitude", "Variation of the natural frequency "
-               "with the amplitude of the oscillations. The power spectrum of the orbits is "
-               "plotted, the behavior of the main component is shown in detail in the inset.",
-               needs_center=True),
-    FigureSpec("fig5", "Moving the center and the saddles", "Control of the position of the "
-               "center and saddles. The center moves symmetrically around the origin for "
-               "differences Delta c between the magnetic constants. The maximum amplitude is also "
-               "compromised, because the saddle on the side of the stronger magnet come closer to "
-               "the center.", needs_center=True),
-    FigureSpec("fig6", "Actuated system", "Trajectory in phase space of the actuated system for "
-               "three different initial conditions close to the desired amplitude. On top the "
-               "results without damping and below them, with damping ratio of Q = 0.5, which "
-               "gives an unfeasible solenoid. The reference trajectory is dashed.",
-               needs_center=True),
-)
 
 
 @dataclass(frozen=True)
@@ -183,21 +141,6 @@ def _status(run: RunState) -> None:
         run.notices.append(run.amplitude_problem)
     for name, note in run.figure_notes.items():
         run.notices.append(f"Fig. {name[3:]} is {note}")
-
-
-def _figure(run: RunState, spec: FigureSpec) -> None:
-    reason = None
-    if spec.needs_center and run.analysis.center is None:
-        reason = "it needs a center, and this design has none"
-    else:
-        try:
-            fig = adapted_figure(run, spec.name) or FIGURES[spec.name](run.design, run.model)
-        except MagfinError as exc:
-            reason = f"it does not apply to this design: it needs {exc.allowed}"
-        else:
-            for p in write_figure(fig, run.folder, spec.name):
-                run.files[p.name] = f"Fig. {spec.name[3:]}: {spec.title}"
-    run.figures[spec.name] = reason
 
 
 def _tables(run: RunState) -> None:
@@ -323,16 +266,16 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
     model = design.model()
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
-    # The closed-loop runs take longest: a second process integrates them while this one draws
-    # the other figures. "spawn" starts a clean interpreter (no fork of a threaded process).
-    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+    started = None
     try:
         run = RunState(design, model, analyse(model.replace(gamma=0.0)), tmp)
         check_reference_amplitude(run)
-        pending = start_control(run, pool)
+        started = start_control(run)
+        pending = None if started is None else started[1]
         steps: list[tuple[str, Callable[[], Any]]] = [
             ("Table 1 and fixed points", lambda: _tables(run)),
-            *[(f"Fig. {s.name[3:]}: {s.title}", lambda s=s: _figure(run, s))
+            *[(f"Fig. {s.name[3:]}: {s.title}",
+               lambda s=s: keep_figure(run, s, figure_task(design, model, s)))
               for s in FIGURE_SPECS if s.name != "fig6"],
             ("backbone table", lambda: backbone_section(run)),
             ("closed loop, coils and Fig. 6", lambda: control_section(run, pending)),
@@ -353,17 +296,22 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
         run.write("report.md", to_markdown(blocks), "this report (Markdown)")
         run.write("report.html", to_html(blocks, tmp, f"magfin reproduction: {design.name}"),
                   "this report, self-contained (HTML)")
-        result = ReproduceResult(out, dict(sorted(run.files.items())), run.figures,
+        order = {s.name: run.figures[s.name] for s in FIGURE_SPECS}
+        result = ReproduceResult(out, dict(sorted(run.files.items())), order,
                                  tuple(run.notices), seconds)
         (tmp / SUMMARY).write_text(to_json({"magfin": _version(), "design": design.name,
                                             **result.to_dict(), "timings": run.timings}),
                                    encoding="utf-8")
         _move_into_place(tmp, out)
     except BaseException:
+        if started is not None:
+            started[0].terminate()
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+        if started is not None:
+            started[0].close()
+            started[0].join()
     return result
 
 

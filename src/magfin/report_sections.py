@@ -8,8 +8,9 @@ against Q), the turns beside the paper's N in [600, 1000], and Fig. 6.
 from __future__ import annotations
 
 import inspect
-from concurrent.futures import Executor, Future
+import multiprocessing
 from dataclasses import dataclass, field
+from multiprocessing.pool import AsyncResult, Pool
 from pathlib import Path
 from typing import Any
 
@@ -107,17 +108,24 @@ def check_reference_amplitude(run: RunState) -> None:
             "closed-loop metrics and the coil sizing are left out.")
 
 
-def start_control(run: RunState, pool: Executor) -> Future[SolenoidTable] | None:
-    """Start the closed-loop runs in ``pool`` (they take longest), or None if they cannot run."""
+def start_control(run: RunState) -> tuple[Pool, AsyncResult[SolenoidTable]] | None:
+    """Start the closed-loop runs in a second process, or None if the design cannot be tracked.
+
+    They take about as long as all the figures together, so they run meanwhile. "spawn" starts
+    a clean interpreter (no fork of a process that runs threads, such as the progress display).
+    The caller closes (or terminates) the pool.
+    """
     if run.analysis.center is None or run.amplitude_problem is not None:
         return None
-    return pool.submit(turns_versus_damping, run.design, run.model, DEFAULT_AMPLITUDE)
+    pool = multiprocessing.get_context("spawn").Pool(1)
+    return pool, pool.apply_async(turns_versus_damping, (run.design, run.model,
+                                                         DEFAULT_AMPLITUDE))
 
 
-def control_section(run: RunState, pending: Future[SolenoidTable] | None) -> None:
+def control_section(run: RunState, pending: AsyncResult[SolenoidTable] | None) -> None:
     """Closed loop at the solenoid table's damping ratios: metrics, coil sizing and Fig. 6.
 
-    ``pending`` is :func:`start_control`'s future (None when the design cannot be tracked).
+    ``pending`` is :func:`start_control`'s result (None when the design cannot be tracked).
     """
     gains = DEFAULT_GAINS
     run.assumptions += [
@@ -141,7 +149,7 @@ def control_section(run: RunState, pending: Future[SolenoidTable] | None) -> Non
             f"the reference amplitude A = {1e3 * DEFAULT_AMPLITUDE:g} mm lies beyond this "
             "design's bounded orbits")
         return
-    table = pending.result()
+    table = pending.get()
     runs = table.rows[0].runs
     run.assumptions.append(Assumption("duration of each closed-loop run",
                                       f"{runs[0].t[-1]:.4g} s "
@@ -245,30 +253,30 @@ def backbone_section(run: RunState) -> None:
     run.sections["backbone"] = blocks
 
 
-def adapted_figure(run: RunState, name: str) -> Figure | None:
+def adapted_figure(design: Design, model: Model, analysis: EquilibriumAnalysis,
+                   name: str) -> tuple[Figure, str] | None:
     """Figs. 3 and 4 at amplitudes that fit this design's well, when magfin's defaults do not.
 
     The default release amplitudes keep their ratios and are scaled so that the largest lies at
-    :data:`ADAPTED_REACH` of the distance to the separatrix on the positive side; the change is
-    recorded in ``run.figure_notes``. Returns None when the defaults fit (the maker draws them).
+    :data:`ADAPTED_REACH` of the distance to the separatrix on the positive side. Returns the
+    figure and a note saying so, or None when the defaults fit (the maker draws them).
     """
     from magfin.backbone import fig3_data, fig4_data
 
     make: Any = {"fig3": fig3_data, "fig4": fig4_data}.get(name)
-    lim = run.analysis.amplitude_limits
+    lim = analysis.amplitude_limits
     if make is None or lim is None:
         return None
     amps = np.asarray(_default(make, "amplitudes"), dtype=float)
     if amps.max() < lim[1] and amps.min() > lim[0]:
         return None
     scaled = amps * (ADAPTED_REACH * lim[1] / amps.max())
-    run.figure_notes[name] = (
-        "drawn at A = " + ", ".join(f"{1e3 * a:.3g}" for a in scaled) + " mm: magfin's default "
-        "amplitudes (" + ", ".join(f"{1e3 * a:g}" for a in amps) + " mm) reach beyond this "
-        f"design's separatrix at {1e3 * lim[1]:+.4g} mm, so they are scaled to end at "
-        f"{ADAPTED_REACH:g} of it.")
-    fig: Figure = make(run.model, scaled, contact_distance=run.design.contact).plot()
-    return fig
+    note = ("drawn at A = " + ", ".join(f"{1e3 * a:.3g}" for a in scaled) + " mm: magfin's "
+            "default amplitudes (" + ", ".join(f"{1e3 * a:g}" for a in amps) + " mm) reach "
+            f"beyond this design's separatrix at {1e3 * lim[1]:+.4g} mm, so they are scaled to "
+            f"end at {ADAPTED_REACH:g} of it.")
+    fig: Figure = make(model, scaled, contact_distance=design.contact).plot()
+    return fig, note
 
 
 def _default(fn: Any, name: str) -> Any:

@@ -1,0 +1,107 @@
+"""The paper's figures as the report draws them: captions, what each needs, where it is drawn.
+
+A figure is drawn by its maker in :data:`magfin.figures.FIGURES`, or adapted to the design
+(:func:`magfin.report_sections.adapted_figure`), or left out with the reason. Drawing
+(:func:`figure_task`) writes nothing and works in any process; :func:`keep_figure` writes the
+rendered files into the report folder.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+from matplotlib.figure import Figure
+
+from magfin.design import Design
+from magfin.equilibria import analyse
+from magfin.errors import MagfinError
+from magfin.figures import FIGURES
+from magfin.model import Model
+from magfin.plotting.style import style
+from magfin.report_sections import RunState, adapted_figure
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One of the paper's figures: its caption, and what a design needs for it to make sense."""
+
+    name: str
+    title: str
+    caption: str
+    needs_center: bool = False
+
+
+FIGURE_SPECS = (
+    FigureSpec("fig1", "Set-up", "Schematic of the system described by equations (1). A beam is "
+               "used to model the fin and it is simply supported at two points. The actuation is "
+               "done by means of a combination of permanent magnets and solenoids."),
+    FigureSpec("fig2", "Fixed-point polynomial and phase portraits", "Plot of the polynomial "
+               "defined in (fppoly3) for different values of c/k. The star symbols mark the "
+               "position of the fixed points. The phase portraits to the right show that the "
+               "saddle-nodes define a limit for the amplitude of the orbits."),
+    FigureSpec("fig3", "Undamped trajectories", "Trajectories in phase space and time series for "
+               "the undamped system starting from three different initial condition. The "
+               "frequency of the signal decreases with the amplitude due to the interaction of "
+               "the magnets.", needs_center=True),
+    FigureSpec("fig4", "Natural frequency against amplitude", "Variation of the natural frequency "
+               "with the amplitude of the oscillations. The power spectrum of the orbits is "
+               "plotted, the behavior of the main component is shown in detail in the inset.",
+               needs_center=True),
+    FigureSpec("fig5", "Moving the center and the saddles", "Control of the position of the "
+               "center and saddles. The center moves symmetrically around the origin for "
+               "differences Delta c between the magnetic constants. The maximum amplitude is also "
+               "compromised, because the saddle on the side of the stronger magnet come closer to "
+               "the center.", needs_center=True),
+    FigureSpec("fig6", "Actuated system", "Trajectory in phase space of the actuated system for "
+               "three different initial conditions close to the desired amplitude. On top the "
+               "results without damping and below them, with damping ratio of Q = 0.5, which "
+               "gives an unfeasible solenoid. The reference trajectory is dashed.",
+               needs_center=True),
+)
+
+
+
+def _render(fig: Figure) -> dict[str, bytes]:
+    """PNG and SVG bytes of ``fig`` in magfin's style (what ``write_figure`` saves)."""
+    out = {}
+    with style():
+        for ext in ("png", "svg"):
+            buf = io.BytesIO()
+            fig.savefig(buf, format=ext)
+            out[ext] = buf.getvalue()
+    return out
+
+
+@dataclass(frozen=True)
+class DrawnFigure:
+    """A figure rendered (``files``: extension -> bytes) or left out (``reason``)."""
+
+    name: str
+    files: dict[str, bytes]
+    reason: str | None
+    note: str | None
+
+
+def figure_task(design: Design, model: Model, spec: FigureSpec) -> DrawnFigure:
+    """Draw one figure for a design, in any process; nothing is written."""
+    analysis = analyse(model.replace(gamma=0.0))
+    if spec.needs_center and analysis.center is None:
+        return DrawnFigure(spec.name, {}, "it needs a center, and this design has none", None)
+    try:
+        adapted = adapted_figure(design, model, analysis, spec.name)
+        fig, note = adapted or (FIGURES[spec.name](design, model), None)
+    except MagfinError as exc:
+        return DrawnFigure(spec.name, {}, f"it does not apply to this design: it needs "
+                           f"{exc.allowed}", None)
+    return DrawnFigure(spec.name, _render(fig), None, note)
+
+
+def keep_figure(run: RunState, spec: FigureSpec, drawn: DrawnFigure) -> None:
+    """Write a drawn figure into the report folder and record it (or why it is missing)."""
+    for ext, data in drawn.files.items():
+        (run.folder / f"{spec.name}.{ext}").write_bytes(data)
+        run.files[f"{spec.name}.{ext}"] = f"Fig. {spec.name[3:]}: {spec.title}"
+    run.figures[spec.name] = drawn.reason
+    if drawn.note is not None:
+        run.figure_notes[spec.name] = drawn.note
