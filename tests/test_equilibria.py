@@ -9,7 +9,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from magfin.equilibria import analyse, branches, classify, fixed_points, fppoly3
+from magfin.equilibria import (
+    analyse,
+    branches,
+    classify,
+    fixed_points,
+    fppoly3,
+    search_domain,
+)
 from magfin.model import Model, critical_ratio, force, force_derivative, symmetric_model
 
 
@@ -129,10 +136,10 @@ def test_bias_branch_annihilates(model: Model) -> None:
 
 
 def _sign_change_roots(m: Model, n: int = 200_001) -> int:
-    lo, hi = m.domain
+    lo, hi = search_domain(m)
     s = np.cos(np.linspace(np.pi, 0, n))
     x = lo + (hi - lo) * (s + 1) / 2
-    s = np.sign(force(m, x[1:-1]))
+    s = np.sign(force(m, x))
     s = s[s != 0]  # a node exactly on a root (x = 0 by symmetry): one flip across it, not two
     return int(np.count_nonzero(s[:-1] != s[1:]))
 

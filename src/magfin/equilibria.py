@@ -23,6 +23,9 @@ from scipy.optimize import brentq
 from magfin.model import Model, critical_ratio, determinant, force_derivative, potential
 
 _SCAN_POINTS = 4001
+#: Absolute bracketing tolerance (m), far below any physical length; extended-precision Newton
+#: steps then polish each root to its conditioning.
+_XTOL = 1e-22
 _CASCADE_DEPTH = 3
 #: Relative size of |Det| below which a fixed point is called degenerate (scale: k plus the sum of
 #: the magnitudes of the magnetic stiffness terms); well above rounding (1e-16) and well below
@@ -165,7 +168,7 @@ def _roots_of_order(model: Model, order: int, lo: float, hi: float) -> list[floa
         found: list[float] = []
         for i in np.nonzero((np.sign(gv[:-1]) * np.sign(gv[1:])) < 0)[0]:
             a, b = float(grid[i]), float(grid[i + 1])
-            r = brentq(fn, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200)
+            r = brentq(fn, a, b, xtol=_XTOL, rtol=4 * np.finfo(float).eps, maxiter=500)
             found.append(_polish(model, order, r, a, b))
         found.extend(float(grid[i]) for i in np.nonzero(gv == 0)[0])
         return sorted(set(found))
@@ -181,7 +184,7 @@ def _roots_of_order(model: Model, order: int, lo: float, hi: float) -> list[floa
             roots.append(a)
             bracketed[j] = True
         elif fa * fb < 0:
-            r = brentq(fn, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200)
+            r = brentq(fn, a, b, xtol=_XTOL, rtol=4 * np.finfo(float).eps, maxiter=500)
             roots.append(_polish(model, order, r, a, b))
             bracketed[j] = True
     # A critical point where the function vanishes to rounding, with no sign change on either
@@ -217,16 +220,24 @@ def _derivative_scale(model: Model, xs: list[float], order: int) -> list[float]:
     return out
 
 
-def _inner_domain(model: Model) -> tuple[float, float]:
+#: Fixed points are sought between the magnets next to the fin, less this fraction of the gap at
+#: each end (30 pm for the paper's design): a root closer to a magnet's center than that would lie
+#: inside the magnet's body for any real magnet, where the point-dipole model means nothing.
+SEARCH_MARGIN = 1e-9
+
+
+def search_domain(model: Model) -> tuple[float, float]:
+    """The interval (m) in which :func:`fixed_points` finds every fixed point."""
     lo, hi = model.domain
-    # No root lies closer to a magnet than the distance where its own force alone exceeds every
-    # other force could be; 1e-9 of the gap is far inside that for any design with finite c.
     width = hi - lo
-    return lo + 1e-9 * width, hi - 1e-9 * width
+    return lo + SEARCH_MARGIN * width, hi - SEARCH_MARGIN * width
+
 
 
 def fixed_points(model: Model) -> tuple[FixedPoint, ...]:
     """All fixed points between the magnets next to the fin, sorted by x.
+
+    Every root in :func:`search_domain` is found (see the module notes).
 
     Parameters
     ----------
@@ -237,7 +248,7 @@ def fixed_points(model: Model) -> tuple[FixedPoint, ...]:
     -------
     tuple of FixedPoint
     """
-    lo, hi = _inner_domain(model)
+    lo, hi = search_domain(model)
     roots = _roots_of_order(model, 0, lo, hi)
     return tuple(_describe(model, r) for r in roots)
 
@@ -278,10 +289,15 @@ def _separatrix_limits(model: Model, xc: float, low: FixedPoint, sl: FixedPoint 
                        sr: FixedPoint | None) -> tuple[float, float]:
     """Turning points of the separatrix through the lower saddle, relative to the center."""
     e = low.energy
-    lo, hi = _inner_domain(model)
+    lo, hi = search_domain(model)
     out = []
     for s, edge in ((sl, lo), (sr, hi)):
-        if s is low:
+        # a saddle level with the lower one to rounding (symmetric designs) is itself the limit:
+        # root-finding V = E there would only resolve x to the square root of rounding
+        level = s is not None and abs(s.energy - e) <= 64 * np.finfo(float).eps * (
+            abs(e) + _potential_scale(model, s.x))
+        if s is low or level:
+            assert s is not None
             out.append(s.x - xc)
             continue
         far = edge if s is None else s.x
@@ -293,8 +309,17 @@ def _separatrix_limits(model: Model, xc: float, low: FixedPoint, sl: FixedPoint 
         if g(xc) >= 0:  # barrier at rounding level: center and saddle about to merge
             out.append(0.0)
             continue
-        out.append(brentq(g, xc, far, xtol=1e-300, rtol=4 * np.finfo(float).eps) - xc)
+        root = brentq(g, xc, far, xtol=_XTOL, rtol=4 * np.finfo(float).eps, maxiter=500)
+        out.append(root - xc)
     return out[0], out[1]
+
+
+def _potential_scale(model: Model, x: float) -> float:
+    """Sum of magnitudes of the terms of V(x) (J/kg): the reference of its rounding error."""
+    a = model.alpha
+    terms = sum(abs(ci) * (abs(x - p) ** (1 - a) + abs(p) ** (1 - a)) / (a - 1)
+                for ci, p in zip(model.effective_c, model.positions, strict=True))
+    return float(terms + 0.5 * model.k * x * x)
 
 
 def fppoly3(model: Model, x: np.ndarray) -> np.ndarray:
