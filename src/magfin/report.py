@@ -231,8 +231,9 @@ def _document(run: RunState, keys: list[Comparison], seconds: float) -> list[Blo
     steps = ", ".join(f"{k} {v:.1f} s" for k, v in run.timings.items())
     blocks += [Heading("How this report was made"),
                Para(f"magfin reproduce{'' if d.name == 'paper' else ' --design FILE'} --out DIR; "
-                    f"{seconds:.1f} s in all; the closed-loop runs ran in a second process "
-                    f"while the figures were drawn. Steps: {steps}.")]
+                    f"{seconds:.1f} s in all"
+                    + ("; the closed-loop runs ran in a second process while the figures were "
+                       "drawn" if run.turns is not None else "") + f". Steps: {steps}.")]
     return blocks
 
 
