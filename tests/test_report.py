@@ -244,6 +244,10 @@ def test_refuses_to_overwrite(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert run_cli(["reproduce", "--out", str(out), "--force"]) == 2
     assert "other files" in capsys.readouterr().err
     assert (out / "keep.txt").read_text() == "mine"
+    # nor a file of that name
+    assert run_cli(["reproduce", "--out", str(out / "keep.txt"), "--force"]) == 2
+    assert "a file of that name exists" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
 
 
 def test_force_replaces_an_earlier_report(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

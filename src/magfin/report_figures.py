@@ -24,7 +24,19 @@ from magfin.report_sections import RunState, adapted_figure
 
 @dataclass(frozen=True)
 class FigureSpec:
-    """One of the paper's figures: its caption, and what a design needs for it to make sense."""
+    """One of the paper's figures: its caption, and what a design needs for it to make sense.
+
+    Attributes
+    ----------
+    name
+        Maker name in :data:`magfin.figures.FIGURES` and file stem ("fig1", ...).
+    title
+        Short title for the report's headings.
+    caption
+        The paper's caption, quoted (equation labels as in its LaTeX source).
+    needs_center
+        The figure shows orbits or the center: a design without a center leaves it out.
+    """
 
     name: str
     title: str
@@ -35,11 +47,14 @@ class FigureSpec:
 FIGURE_SPECS = (
     FigureSpec("fig1", "Set-up", "Schematic of the system described by equations (1). A beam is "
                "used to model the fin and it is simply supported at two points. The actuation is "
-               "done by means of a combination of permanent magnets and solenoids."),
+               "done by means of a combination of permanent magnets and solenoids. The distance "
+               "between the supports defines the rigidity of the actuated section."),
     FigureSpec("fig2", "Fixed-point polynomial and phase portraits", "Plot of the polynomial "
                "defined in (fppoly3) for different values of c/k. The star symbols mark the "
                "position of the fixed points. The phase portraits to the right show that the "
-               "saddle-nodes define a limit for the amplitude of the orbits."),
+               "saddle-nodes define a limit for the amplitude of the orbits. The figure "
+               "illustrates the trade-off between the rigidity of the fin and the intensity of "
+               "the magnetic interaction."),
     FigureSpec("fig3", "Undamped trajectories", "Trajectories in phase space and time series for "
                "the undamped system starting from three different initial condition. The "
                "frequency of the signal decreases with the amplitude due to the interaction of "
@@ -54,9 +69,11 @@ FIGURE_SPECS = (
                "compromised, because the saddle on the side of the stronger magnet come closer to "
                "the center.", needs_center=True),
     FigureSpec("fig6", "Actuated system", "Trajectory in phase space of the actuated system for "
-               "three different initial conditions close to the desired amplitude. On top the "
-               "results without damping and below them, with damping ratio of Q = 0.5, which "
-               "gives an unfeasible solenoid. The reference trajectory is dashed.",
+               "three different initial conditions close to the desired amplitude. On Top the "
+               "results without damping and below them, with damping ratio of Q=0.5, which gives "
+               "an unfeasible solenoid. In the second case the reference trajectory in phase "
+               "space is shown in dashed line. On the left we show the time series of the "
+               "displacement of the fin.",
                needs_center=True),
 )
 
