@@ -187,11 +187,16 @@ def test_html_is_self_contained(paper_report: Path) -> None:
     assert "Assumptions" in md and "mean winding radius 5 mm" in md
 
 
-def test_no_center_design_still_reports(tmp_path: Path) -> None:
+def test_no_center_design_still_reports(tmp_path: Path,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
     design = tmp_path / "strong.toml"
     design.write_text(NO_CENTER_TOML)
     out = tmp_path / "out"
     assert run_cli(["reproduce", "--design", str(design), "--out", str(out)]) == 0
+    # progress on stderr (one line per step when it is not a terminal), the summary on stdout
+    printed = capsys.readouterr()
+    assert "[1/" in printed.err and "] report" in printed.err
+    assert str(out / "report.html") in printed.out.replace("\n", "")
     summary = json.loads((out / "summary.json").read_text())
     assert any("no center" in n for n in summary["notices"])
     for name in ("fig3", "fig4", "fig5", "fig6"):

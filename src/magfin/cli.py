@@ -391,11 +391,13 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool) -> None:
 
             def step(label: str, i: int, n: int) -> None:
                 bar.update(task, description=f"[{i + 1}/{n}] {label}", completed=i, total=n)
+                if not err.is_terminal:  # a log file gets one line per step instead of a bar
+                    err.print(f"magfin reproduce [{i + 1}/{n}] {label}", highlight=False)
 
             result = run_reproduce(design, out_dir, force=force, on_step=step)
     finally:
         signal.signal(signal.SIGTERM, previous)
-    con = Console()
+    con = Console(soft_wrap=True)  # paths must stay whole for copying
     con.print(f"magfin reproduce: design '{design.name}' -> {result.out} "
               f"({result.seconds:.1f} s)")
     for notice in result.notices:
