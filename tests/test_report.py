@@ -196,7 +196,7 @@ def test_no_center_design_still_reports(tmp_path: Path,
     # progress on stderr (one line per step when it is not a terminal), the summary on stdout
     printed = capsys.readouterr()
     assert "[1/" in printed.err and "] report" in printed.err
-    assert str(out / "report.html") in printed.out.replace("\n", "")
+    assert str(out / "report.html") in printed.out
     summary = json.loads((out / "summary.json").read_text())
     assert any("no center" in n for n in summary["notices"])
     for name in ("fig3", "fig4", "fig5", "fig6"):
