@@ -16,6 +16,7 @@ import signal
 import subprocess
 import sys
 import time
+from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
 
@@ -66,6 +67,22 @@ def run_cli(argv: list[str]) -> int:
 def rows_by_key(folder: Path, stem: str) -> dict[str, dict[str, Any]]:
     rows = json.loads((folder / f"{stem}.json").read_text())
     return {r["key"]: r for r in rows}
+
+
+def assert_balanced(html: str) -> None:
+    """Every element the report opens it closes, in order (void elements aside)."""
+    stack: list[str] = []
+
+    class Tags(HTMLParser):
+        def handle_starttag(self, tag: str, attrs: object) -> None:
+            if tag not in ("meta", "img"):
+                stack.append(tag)
+
+        def handle_endtag(self, tag: str) -> None:
+            assert stack and stack.pop() == tag, tag
+
+    Tags().feed(html)
+    assert stack == []
 
 
 @pytest.fixture(scope="module")
@@ -175,6 +192,15 @@ def test_paper_turns_from_the_peak_force(paper_report: Path) -> None:
     assert k["turns_Q0.5"]["paper"] is None and k["turns_Q0.5"]["rel_diff"] is None
 
 
+def test_fig1_is_drawn_from_the_design(paper_report: Path) -> None:
+    # the SVG keeps its text: the dimensions printed are the paper design's (L = 30 mm, y = L/2,
+    # magnets at +-10 mm, K from eq. (stiffness) = 37.04 N/m, saddles at +-3.48 mm)
+    svg = (paper_report / "fig1.svg").read_text()
+    for label in ("L = 30 mm", "y = 15 mm", "x1 = -10 mm", "x2 = +10 mm", "K = 37.04 N/m",
+                  "+3.48 mm", "-3.48 mm"):
+        assert label in svg, label
+
+
 def test_html_is_self_contained(paper_report: Path) -> None:
     html = (paper_report / "report.html").read_text()
     summary = json.loads((paper_report / "summary.json").read_text())
@@ -182,6 +208,7 @@ def test_html_is_self_contained(paper_report: Path) -> None:
     images = re.findall(r'<img alt="(fig\d)" src="data:image/png;base64,', html)
     assert images == drawn
     assert not re.search(r'src="(?!data:)', html)  # nothing loaded from elsewhere
+    assert_balanced(html)
     md = (paper_report / "report.md").read_text()
     assert md.count("![fig") == len(drawn)
     assert "Assumptions" in md and "mean winding radius 5 mm" in md
