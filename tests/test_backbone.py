@@ -449,3 +449,16 @@ def test_fig4_data_and_plots(model: Model) -> None:
     fig = d.plot()
     assert len(fig.axes) == 1 and len(fig.axes[0].child_axes) == 1
     assert len(fig3_data(model, t_end=1.0).plot().axes) == 2
+
+
+def test_figure_amplitudes_stay_clear_of_the_magnets() -> None:
+    # alpha = 3 design whose saddles (+-4.88 mm) lie beyond the contact zone's edge (+-2.5 mm):
+    # the figures' releases must swing inside (-2.5, 2.5) mm, checked on the orbits' turning points
+    from magfin.backbone import contact_free, exact_period, figure_amplitudes
+
+    m = Model(k=439.3, c=(3e-7, 3e-7), positions=(-0.01, 0.01), alpha=3.0)
+    amps = figure_amplitudes(m, 7.5e-3)
+    bb = exact_period(m, amps)
+    assert np.all(bb.turning_right < 2.5e-3) and np.all(bb.turning_left > -2.5e-3)
+    assert amps[-1] > 0.9 * 0.9 * 2.5e-3  # not needlessly small: 0.9 of a reach near the edge
+    assert not contact_free(m, [2.6e-3], 7.5e-3)[0]

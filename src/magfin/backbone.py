@@ -31,9 +31,22 @@ from magfin.model import Model, potential
 from magfin.period import NODE_SCHEDULE, Backbone, exact_period, natural_frequency
 from magfin.simulate import DEFAULT_CONTACT, simulate
 
-__all__ = ["NODE_SCHEDULE", "PAPER_AMPLITUDES", "Backbone", "Fig3Data", "Fig4Data",
-           "FrequencyTable", "Spectrum", "exact_period", "fig3_data", "fig4_data",
-           "figure_amplitudes", "natural_frequency", "spectral_frequency"]
+__all__ = [
+    "NODE_SCHEDULE",
+    "PAPER_AMPLITUDES",
+    "Backbone",
+    "Fig3Data",
+    "Fig4Data",
+    "FrequencyTable",
+    "Spectrum",
+    "contact_free",
+    "exact_period",
+    "fig3_data",
+    "fig4_data",
+    "figure_amplitudes",
+    "natural_frequency",
+    "spectral_frequency",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -439,13 +452,35 @@ class FrequencyTable:
 PAPER_AMPLITUDES = (1e-3, 2e-3, 3e-3)
 
 
-def figure_amplitudes(model: Model) -> tuple[float, ...]:
-    """:data:`PAPER_AMPLITUDES` if they fit inside the separatrix on the +x side, otherwise 0.3,
-    0.6 and 0.9 of the smaller separatrix distance (m)."""
+def contact_free(model: Model, amplitudes: ArrayLike,
+                 contact_distance: float = DEFAULT_CONTACT) -> NDArray[np.bool_]:
+    """Which releases (m from the center, at rest) swing clear of the magnets' contact zones.
+
+    An orbit can lie inside the separatrix and still reach a magnet's body when the contact
+    distance (m) exceeds the saddle's distance from the magnet; such releases cannot be simulated.
+    """
+    a = np.atleast_1d(np.asarray(amplitudes, dtype=float))
+    lo, hi = model.domain
+    bb = exact_period(model, a)
+    return np.asarray((bb.turning_left > lo + contact_distance)
+                      & (bb.turning_right < hi - contact_distance))
+
+
+def figure_amplitudes(model: Model, contact_distance: float = DEFAULT_CONTACT
+                      ) -> tuple[float, ...]:
+    """:data:`PAPER_AMPLITUDES` if they fit inside the separatrix on the +x side and clear of the
+    magnets, otherwise 0.3, 0.6 and 0.9 of the largest such reach (m)."""
     _, _, limits = _center_and_limits(model)
-    if PAPER_AMPLITUDES[-1] < limits[1]:
+    if PAPER_AMPLITUDES[-1] < limits[1] and contact_free(model, PAPER_AMPLITUDES,
+                                                         contact_distance).all():
         return PAPER_AMPLITUDES
     reach = min(-limits[0], limits[1])
+    fractions = np.linspace(0.999, 0.01, 200)
+    ok = contact_free(model, fractions * reach, contact_distance)
+    reach *= float(fractions[np.argmax(ok)]) if ok.any() else 0.0
+    if reach <= 0:
+        raise MagfinError("contact_distance", contact_distance,
+                          "a contact distance that leaves room for an orbit around the center")
     return (0.3 * reach, 0.6 * reach, 0.9 * reach)
 
 
@@ -555,6 +590,7 @@ def fig4_data(model: Model, amplitudes: ArrayLike = (1e-3, 2e-3, 3e-3), *, t_sim
     an, _, limits = _center_and_limits(model)
     spectra = spectral_frequency(model, amplitudes, t_sim=t_sim, contact_distance=contact_distance)
     ia = limits[1] * np.linspace(0.97 / inset_points, 0.97, inset_points)
+    ia = ia[contact_free(model, ia, contact_distance)]
     inset = spectral_frequency(model, ia, t_sim=t_sim, contact_distance=contact_distance)
     grid = np.concatenate([limits[0] * (1 - np.geomspace(1e-4, 1, 200)),
                            limits[1] * (1 - np.geomspace(1, 1e-4, 200))])

@@ -97,7 +97,8 @@ def fig3(design: Design, model: Model) -> Figure:
     0.3, 0.6, 0.9 of the separatrix distance where 3 mm does not fit)."""
     from magfin.backbone import fig3_data, figure_amplitudes
 
-    return fig3_data(model, figure_amplitudes(model), contact_distance=design.contact).plot()
+    return fig3_data(model, figure_amplitudes(model, design.contact),
+                     contact_distance=design.contact).plot()
 
 
 @register("fig4")
@@ -105,4 +106,5 @@ def fig4(design: Design, model: Model) -> Figure:
     """Paper Fig. 4: power spectra of the Fig. 3 orbits (20 s records), backbone inset."""
     from magfin.backbone import fig4_data, figure_amplitudes
 
-    return fig4_data(model, figure_amplitudes(model), contact_distance=design.contact).plot()
+    return fig4_data(model, figure_amplitudes(model, design.contact),
+                     contact_distance=design.contact).plot()

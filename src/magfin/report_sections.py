@@ -31,10 +31,6 @@ from magfin.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable, turns_ver
 #: the separatrix (the CSV holds every point).
 DIGEST_FRACTIONS = np.array([0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99, 0.999])
 
-#: Where Figs. 3 and 4 put their largest amplitude, as a fraction of the distance to the
-#: separatrix, on a design too narrow for magfin's default amplitudes (the paper's design has
-#: 3 mm / 3.48 mm = 0.86).
-ADAPTED_REACH = 0.85
 
 
 @dataclass
@@ -257,25 +253,25 @@ def adapted_figure(design: Design, model: Model, analysis: EquilibriumAnalysis,
                    name: str) -> tuple[Figure, str] | None:
     """Figs. 3 and 4 at amplitudes that fit this design's well, when magfin's defaults do not.
 
-    The default release amplitudes keep their ratios and are scaled so that the largest lies at
-    :data:`ADAPTED_REACH` of the distance to the separatrix on the positive side. Returns the
-    figure and a note saying so, or None when the defaults fit (the maker draws them).
+    The amplitudes are :func:`magfin.backbone.figure_amplitudes`' (0.3, 0.6, 0.9 of the largest
+    release that stays inside the separatrix and clear of the magnets). Returns the figure and a
+    note saying so, or None when the defaults fit (the maker draws them).
     """
-    from magfin.backbone import fig3_data, fig4_data
+    from magfin.backbone import PAPER_AMPLITUDES, fig3_data, fig4_data, figure_amplitudes
 
     make: Any = {"fig3": fig3_data, "fig4": fig4_data}.get(name)
-    lim = analysis.amplitude_limits
-    if make is None or lim is None:
+    if make is None or analysis.amplitude_limits is None:
         return None
-    amps = np.asarray(_default(make, "amplitudes"), dtype=float)
-    if amps.max() < lim[1] and amps.min() > lim[0]:
+    amps = figure_amplitudes(model, design.contact)
+    if amps == PAPER_AMPLITUDES:
         return None
-    scaled = amps * (ADAPTED_REACH * lim[1] / amps.max())
-    note = ("drawn at A = " + ", ".join(f"{1e3 * a:.3g}" for a in scaled) + " mm: magfin's "
-            "default amplitudes (" + ", ".join(f"{1e3 * a:g}" for a in amps) + " mm) reach "
-            f"beyond this design's separatrix at {1e3 * lim[1]:+.4g} mm, so they are scaled to "
-            f"end at {ADAPTED_REACH:g} of it.")
-    fig: Figure = make(model, scaled, contact_distance=design.contact).plot()
+    note = ("drawn at A = " + ", ".join(f"{1e3 * a:.3g}" for a in amps) + " mm: magfin's "
+            "default amplitudes (" + ", ".join(f"{1e3 * a:g}" for a in PAPER_AMPLITUDES)
+            + " mm) do not fit inside this design's separatrix (at "
+            + ", ".join(f"{1e3 * a:+.4g}" for a in analysis.amplitude_limits)
+            + " mm from the center) clear of the magnets, so 0.3, 0.6 and 0.9 of the largest "
+            "release that does are used.")
+    fig: Figure = make(model, amps, contact_distance=design.contact).plot()
     return fig, note
 
 
