@@ -253,11 +253,12 @@ def test_amplitude_beyond_the_saddles(tmp_path: Path, monkeypatch: pytest.Monkey
     assert any("lies beyond" in n for n in summary["notices"])
     assert "lies beyond" in summary["figures"]["fig6"]
     assert summary["figures"]["fig1"] is None
-    # Figs. 3 and 4 adapt: the default 1, 2, 3 mm are scaled into the well, 3 mm -> 0.85 x 1.70
+    # Figs. 3 and 4 adapt: 0.3, 0.6, 0.9 of the largest release clear of the magnets, here the
+    # separatrix distance 1.702 mm (times the 0.999 the search starts from): 0.9 x 1.70 = 1.53
     for name in ("fig3", "fig4"):
         assert summary["figures"][name] is None and (out / f"{name}.png").is_file()
         note = next(n for n in summary["notices"] if n.startswith(f"Fig. {name[3:]} is drawn"))
-        assert "1.45 mm" in note
+        assert "1.53 mm" in note
     assert not (out / "control.json").exists() and not (out / "fig6.png").exists()
     k = rows_by_key(out, "key_numbers")
     assert 0 < k["saddle_right"]["magfin"] < 2e-3
