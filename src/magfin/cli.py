@@ -10,7 +10,7 @@ import functools
 import json
 import math
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,26 +19,23 @@ import click
 from magfin.design import Design, load_design, paper_design
 from magfin.equilibria import analyse, symmetric_summary
 from magfin.errors import MagfinError
+from magfin.jsonutil import clean
 from magfin.model import Model, critical_ratio
 from magfin.simulate import simulate
 
 F = Callable[..., Any]
 
 
-def _clean(obj: Any) -> Any:
-    """Replace non-finite floats by None so that the JSON is strict."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    return obj
-
-
 def emit_json(obj: dict[str, Any]) -> None:
     """Print one strict JSON object on stdout."""
-    click.echo(json.dumps(_clean(obj), allow_nan=False))
+    click.echo(json.dumps(clean(obj), allow_nan=False))
+
+
+def apply_options(opts: Sequence[Callable[[F], F]], f: F) -> F:
+    """Decorate ``f`` with click options, first option first in --help."""
+    for o in reversed(opts):
+        f = o(f)
+    return f
 
 
 def model_options(f: F) -> F:
@@ -62,9 +59,7 @@ def model_options(f: F) -> F:
         click.option("--bias", type=float, default=None,
                      help="Constant solenoid term b = c_s I (N m^4 kg^-1); > 0 pushes to +x."),
     ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
+    return apply_options(opts, f)
 
 
 def resolve(design_file: Path | None = None, **over: float | None) -> tuple[Design, Model]:
@@ -431,9 +426,7 @@ def _gain_options(f: F) -> F:
         click.option("--coil-radius", type=float, default=None,
                      help="Mean winding radius (m); default the design's."),
     ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
+    return apply_options(opts, f)
 
 
 def _coil(design: Design, current_limit: float | None, coil_radius: float | None) -> Any:

@@ -18,6 +18,7 @@ from typing import Any
 
 from magfin.design import Design
 from magfin.equilibria import EquilibriumAnalysis
+from magfin.jsonutil import clean
 from magfin.model import Model, critical_ratio
 
 #: The paper's damping ratio range, Q in [0, 0.5] (section "Damping and mass"): Table 1's gamma
@@ -277,12 +278,4 @@ def rows_to_csv(rows: Sequence[dict[str, Any]]) -> str:
 
 def to_json(obj: Any) -> str:
     """Strict JSON (non-finite floats become null), indented."""
-    def clean(o: Any) -> Any:
-        if isinstance(o, float):
-            return o if math.isfinite(o) else None
-        if isinstance(o, dict):
-            return {k: clean(v) for k, v in o.items()}
-        if isinstance(o, list | tuple):
-            return [clean(v) for v in o]
-        return o
     return json.dumps(clean(obj), indent=1, allow_nan=False) + "\n"
