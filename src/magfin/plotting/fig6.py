@@ -30,7 +30,9 @@ def plot_fig6(rows: Sequence[tuple[float, Sequence[ControlRun]]]) -> Figure:
         # the reference on top, dashed, so that it stays visible where the fin tracks it
         ax_t.plot(ref.t, ref.x_d * MM, "--", color=REFERENCE, lw=0.9, zorder=5,
                   label=f"reference ({ref.reference.frequency_hz:.4g} Hz)")
-        ax_p.plot(ref.x_d * MM, ref.v_d * MM, "--", color=REFERENCE, lw=0.9, zorder=5)
+        # one period only: ten overlaid dashed loops would fill in to a solid line
+        one = ref.t <= ref.t[0] + 1.0 / ref.reference.frequency_hz
+        ax_p.plot(ref.x_d[one] * MM, ref.v_d[one] * MM, "--", color=REFERENCE, lw=0.9, zorder=5)
         ax_t.set_xlabel("time t (s)")
         ax_t.set_ylabel("displacement x (mm)")
         ax_t.set_title(f"Q = {q:g}: time series")
