@@ -462,3 +462,17 @@ def test_figure_amplitudes_stay_clear_of_the_magnets() -> None:
     assert np.all(bb.turning_right < 2.5e-3) and np.all(bb.turning_left > -2.5e-3)
     assert amps[-1] > 0.9 * 0.9 * 2.5e-3  # not needlessly small: 0.9 of a reach near the edge
     assert not contact_free(m, [2.6e-3], 7.5e-3)[0]
+
+
+def test_repelling_magnets_have_bounded_orbits_everywhere() -> None:
+    # no saddles: V rises without bound towards both magnets, so releases up to the contact zone
+    # are closed orbits; Fig. 3's data has no separatrix, and its periods match simulation
+    from magfin.backbone import fig3_data, figure_amplitudes
+
+    m = Model(k=439.3, c=(-2.9e-9, -2.9e-9), positions=(-0.01, 0.01))
+    amps = figure_amplitudes(m, 3e-3)
+    assert amps == (1e-3, 2e-3, 3e-3)
+    d = fig3_data(m, amps, contact_distance=3e-3)
+    assert d.separatrix_x.size == 0 and d.saddles == ()
+    # stiffer than the bare beam: Det(0) = k + 8|c|/x0^5 > k
+    assert d.frequency_hz[0] > math.sqrt(439.3) / (2 * math.pi)

@@ -53,9 +53,14 @@ FloatArray = NDArray[np.float64]
 
 def _center_and_limits(model: Model) -> tuple[EquilibriumAnalysis, float, tuple[float, float]]:
     an = analyse(model.replace(gamma=0.0))
-    if an.center is None or an.amplitude_limits is None:
-        raise MagfinError("amplitude", None, "a design with a center bounded by saddles: this one "
-                          "has none, so there is no bounded oscillation")
+    if an.center is None:
+        raise MagfinError("amplitude", None, "a design with a center: this one has none, so "
+                          "there is no bounded oscillation")
+    if an.amplitude_limits is None:
+        # no saddles: both magnets next to the fin repel near it, the potential rises without
+        # bound towards them, and every release short of a magnet is a closed orbit
+        lo, hi = model.domain
+        return an, an.center.x, (lo - an.center.x, hi - an.center.x)
     return an, an.center.x, an.amplitude_limits
 
 
@@ -542,10 +547,12 @@ def fig3_data(model: Model, amplitudes: ArrayLike = (1e-3, 2e-3, 3e-3), *, t_end
         xs.append(tr.x)
         vs.append(tr.v)
     saddles = tuple(s.x for s in (an.saddle_left, an.saddle_right) if s is not None)
-    assert an.barrier is not None
-    sx = xc + np.linspace(limits[0], limits[1], 801)
-    ev = an.barrier + float(potential(model, xc))
-    sv = np.sqrt(np.maximum(2 * (ev - potential(model, sx)), 0.0))
+    if an.barrier is None:  # no saddles, no separatrix: every orbit short of a magnet closes
+        sx = sv = np.empty(0)
+    else:
+        sx = xc + np.linspace(limits[0], limits[1], 801)
+        ev = an.barrier + float(potential(model, xc))
+        sv = np.sqrt(np.maximum(2 * (ev - potential(model, sx)), 0.0))
     return Fig3Data(exact.amplitude, t, np.array(xs), np.array(vs), exact.frequency_hz, xc,
                     saddles, sx, sv)
 
@@ -594,4 +601,5 @@ def fig4_data(model: Model, amplitudes: ArrayLike = (1e-3, 2e-3, 3e-3), *, t_sim
     inset = spectral_frequency(model, ia, t_sim=t_sim, contact_distance=contact_distance)
     grid = np.concatenate([limits[0] * (1 - np.geomspace(1e-4, 1, 200)),
                            limits[1] * (1 - np.geomspace(1, 1e-4, 200))])
+    grid = grid[contact_free(model, grid, contact_distance)]
     return Fig4Data(spectra, inset, exact_period(model, grid, analysis=an), limits)

@@ -119,6 +119,11 @@ def fig2_data(model: Model, *, factors: tuple[float | None, ...] = FIG2_RATIO_FA
         if an.barrier is not None and an.center is not None:
             sep = an.center.energy + an.barrier
             levels = an.center.energy + an.barrier * np.array([0.05, 0.2, 0.4, 0.6, 0.8])
+        elif an.center is not None:  # no saddles (repelling magnets): every orbit in view closes
+            sep = None
+            top = float(min(vv[0], vv[-1], np.max(h)))
+            levels = an.center.energy + (top - an.center.energy) * np.array(
+                [0.05, 0.2, 0.4, 0.6, 0.8])
         else:
             sep = max((p.energy for p in pts if p.kind in ("saddle", "degenerate")), default=None)
             levels = np.array([])

@@ -218,6 +218,14 @@ def backbone_section(run: RunState) -> None:
 
     if run.analysis.center is None:
         return
+    if run.analysis.amplitude_limits is None:
+        run.sections["backbone"] = [
+            Heading("Backbone: natural frequency against amplitude"),
+            Para("This design has no saddles (its magnets repel or are too weak to hold the fin): "
+                 "every orbit stays bounded until the fin meets a magnet, so the lookup table, "
+                 "which runs from the center to the separatrix, is not built. `magfin backbone "
+                 "--amplitudes ...` gives the exact period at any amplitude short of contact.")]
+        return
     # one side suffices when the well is symmetric; otherwise each side has its own backbone
     sides = (1,) if run.model.is_symmetric else (1, -1)
     blocks: list[Block] = [Heading("Backbone: natural frequency against amplitude")]

@@ -28,10 +28,11 @@ def plot_fig3(data: Fig3Data) -> Figure:
     fig = new_figure(PAGE, 2.5)
     with style():
         ax_ph, ax_t = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.4]})
-        ax_ph.plot(MM * data.separatrix_x, MM * data.separatrix_v, color=REFERENCE, ls="--",
-                   lw=0.8, label="separatrix")
-        ax_ph.plot(MM * data.separatrix_x, -MM * data.separatrix_v, color=REFERENCE, ls="--",
-                   lw=0.8)
+        if data.separatrix_x.size:
+            ax_ph.plot(MM * data.separatrix_x, MM * data.separatrix_v, color=REFERENCE, ls="--",
+                       lw=0.8, label="separatrix")
+            ax_ph.plot(MM * data.separatrix_x, -MM * data.separatrix_v, color=REFERENCE,
+                       ls="--", lw=0.8)
         for i, (a, f) in enumerate(zip(data.amplitudes, data.frequency_hz, strict=True)):
             c = CYCLE[i % len(CYCLE)]
             label = f"$A$ = {MM * a:.3g} mm, {f:.3f} Hz"
