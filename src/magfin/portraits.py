@@ -103,7 +103,11 @@ def fig2_data(model: Model, *, factors: tuple[float | None, ...] = FIG2_RATIO_FA
     x = np.linspace(-span, span, n)
     panels = []
     ref = analyse(model)
-    vmax = 1.5 * np.sqrt(2 * ref.barrier) if ref.barrier else 0.05
+    if ref.barrier:
+        vmax = 1.5 * np.sqrt(2 * ref.barrier)
+    else:  # no barrier (no center, or no saddles): the speed at the centre of the window's edges
+        edge = float(min(potential(model, x[0]), potential(model, x[-1])))
+        vmax = float(np.sqrt(2 * max(abs(edge - float(potential(model, 0.0))), 1e-12)))
     v = np.linspace(-vmax, vmax, n)
     for f in factors:
         ck = base if f is None else f * crit

@@ -35,11 +35,11 @@ def plot_fig2(data: Fig2Data) -> Figure:
         if p.separatrix is not None:
             ax.contour(x_mm, v_mm, p.energy, levels=[p.separatrix], colors="k", linewidths=1.3)
         # orbits outside the separatrix: the fin leaves towards a magnet
-        hi = np.nanmax(p.energy)
-        base = p.separatrix if p.separatrix is not None else 0.0
-        outer = base + (hi - base) * np.array([0.15, 0.4])
-        ax.contour(x_mm, v_mm, p.energy, levels=outer, colors=REFERENCE, linewidths=0.5,
-                   linestyles="dotted")
+        if p.separatrix is not None:
+            hi = np.nanmax(p.energy)
+            outer = p.separatrix + (hi - p.separatrix) * np.array([0.15, 0.4])
+            ax.contour(x_mm, v_mm, p.energy, levels=outer, colors=REFERENCE, linewidths=0.5,
+                       linestyles="dotted")
         for fp in p.fixed:
             mk, col = _MARK.get(fp.kind, ("*", "k"))
             ax.plot(fp.x * MM, 0.0, marker=mk, ms=8, color=col, mec="k", mew=0.4, ls="none",
