@@ -1,11 +1,29 @@
-"""Shared fixtures: the paper's design and model."""
+"""Shared fixtures (the paper's design and model) and the CLI runner the tests share."""
 
 from __future__ import annotations
 
 import pytest
 
+from magfin.cli import main
 from magfin.design import Design, paper_design
 from magfin.model import Model
+
+
+def run_cli(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    """Run ``magfin ARGS`` in-process: (exit status, stdout, stderr)."""
+    with pytest.raises(SystemExit) as info:
+        main(list(args))
+    out, err = capsys.readouterr()
+    return int(info.value.code or 0), out, err
+
+
+def cli_error(capsys: pytest.CaptureFixture[str], *args: str) -> str:
+    """Run ``magfin ARGS``, require exit status 2 and one line on stderr, and return that line."""
+    code, _, err = run_cli(capsys, *args)
+    assert code == 2
+    err = err.strip()
+    assert len(err.splitlines()) == 1
+    return err
 
 
 @pytest.fixture(scope="session")

@@ -15,6 +15,7 @@ from scipy.integrate import quad
 from scipy.interpolate import CubicHermiteSpline
 from scipy.optimize import brentq
 
+from conftest import run_cli
 from magfin.backbone import (
     FrequencyTable,
     exact_period,
@@ -23,7 +24,6 @@ from magfin.backbone import (
     natural_frequency,
     spectral_frequency,
 )
-from magfin.cli import main
 from magfin.equilibria import analyse
 from magfin.errors import MagfinError
 from magfin.model import Model, determinant, force, force_derivative, potential, symmetric_model
@@ -382,26 +382,19 @@ def test_malformed_json(tmp_path: Path, content: str) -> None:
 # ---------------------------------------------------------------- CLI and figures
 
 
-def _run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
-    with pytest.raises(SystemExit) as exc:
-        main(list(args))
-    out, err = capsys.readouterr()
-    return int(exc.value.code or 0), out, err
-
-
 def test_cli_json_is_to_dict(model: Model, capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = _run(capsys, "backbone", "--amplitudes", "1e-3,-2e-3,3e-3", "--json")
+    code, out, _ = run_cli(capsys, "backbone", "--amplitudes", "1e-3,-2e-3,3e-3", "--json")
     assert code == 0
     assert json.loads(out) == json.loads(json.dumps(exact_period(model,
                                                                  [1e-3, -2e-3, 3e-3]).to_dict()))
-    code, out, _ = _run(capsys, "backbone", "--n", "4", "--json")
+    code, out, _ = run_cli(capsys, "backbone", "--n", "4", "--json")
     amps = [p["amplitude"] for p in json.loads(out)["points"]]
     assert code == 0 and len(amps) == 4 and amps == sorted(amps)
     assert amps[-1] == pytest.approx(0.99 * _limits(model)[1], rel=1e-12)
 
 
 def test_cli_spectral(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = _run(capsys, "backbone", "--method", "spectral", "--amplitudes", "2e-3",
+    code, out, _ = run_cli(capsys, "backbone", "--method", "spectral", "--amplitudes", "2e-3",
                         "--t-sim", "5", "--json")
     d = json.loads(out)
     assert code == 0 and d["resolution_hz"] == pytest.approx(0.2, rel=1e-3)
@@ -411,7 +404,7 @@ def test_cli_spectral(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_cli_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = _run(capsys, "backbone", "--table", str(tmp_path / "t.csv"),
+    code, out, _ = run_cli(capsys, "backbone", "--table", str(tmp_path / "t.csv"),
                         "--table-points", "64")
     assert code == 0 and "t.csv" in out
     assert len(FrequencyTable.from_csv(tmp_path / "t.csv").amplitudes) == 64
@@ -423,13 +416,13 @@ def test_cli_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
                                               "--t-sim", "0.5"], ["--n", "0"],
 ])
 def test_cli_bad_input(capsys: pytest.CaptureFixture[str], args: list[str]) -> None:
-    code, _, err = _run(capsys, "backbone", *args)
+    code, _, err = run_cli(capsys, "backbone", *args)
     assert code == 2
     assert err.count("\n") == 1 and err.startswith("magfin: error:")
 
 
 def test_cli_beyond_saddle_says_where(capsys: pytest.CaptureFixture[str]) -> None:
-    _, _, err = _run(capsys, "backbone", "--amplitudes", "-3.6e-3")
+    _, _, err = run_cli(capsys, "backbone", "--amplitudes", "-3.6e-3")
     assert "saddle at x = -0.00348394 m" in err
 
 

@@ -9,18 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from magfin.cli import main
-
-
-def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
-    with pytest.raises(SystemExit) as info:
-        main(args)
-    out, err = capsys.readouterr()
-    return int(info.value.code or 0), out, err
+from conftest import run_cli
 
 
 def test_params_json(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(["params", "--json"], capsys)
+    code, out, _ = run_cli(capsys, "params", "--json")
     d = json.loads(out)
     assert code == 0
     for key in ("C", "K", "mass", "c", "x", "alpha", "k", "gamma", "damping_ratio",
@@ -31,8 +24,8 @@ def test_params_json(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_overrides(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(["params", "--json", "--k", "500", "--c1", "1e-9", "--x2", "0.012",
-                        "--damping-ratio", "0.5"], capsys)
+    code, out, _ = run_cli(capsys, "params", "--json", "--k", "500", "--c1", "1e-9", "--x2",
+                           "0.012", "--damping-ratio", "0.5")
     d = json.loads(out)
     assert code == 0 and d["k"] == 500 and d["c"][0] == 1e-9 and d["x"] == [-0.01, 0.012]
     assert d["gamma"] == pytest.approx(500**0.5, rel=1e-14)  # 2 * 0.5 * sqrt(k)
@@ -40,7 +33,7 @@ def test_overrides(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_equilibria_json(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(["equilibria", "--json"], capsys)
+    code, out, _ = run_cli(capsys, "equilibria", "--json")
     assert code == 0
     eq = json.loads(out)["equilibria"]
     assert [e["kind"] for e in eq] == ["saddle", "center", "saddle"]
@@ -49,24 +42,24 @@ def test_equilibria_json(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_no_center_is_reported(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(["equilibria", "--json", "--c", "1e-8"], capsys)
+    code, out, _ = run_cli(capsys, "equilibria", "--json", "--c", "1e-8")
     d = json.loads(out)
     assert code == 0 and d["center"] is None and [e["kind"] for e in d["equilibria"]] == ["saddle"]
 
 
 def test_simulate_json_and_csv(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    code, out, _ = run(["simulate", "--initial-position", "0.002", "--t-end", "1", "--json",
-                        "--samples", "101"], capsys)
+    code, out, _ = run_cli(capsys, "simulate", "--initial-position", "0.002", "--t-end", "1",
+                           "--json", "--samples", "101")
     d = json.loads(out)
     assert code == 0 and len(d["t"]) == 101 and d["event"] is None
     assert set(d) >= {"t", "x", "v", "energy", "event"}
-    code, out, _ = run(["simulate", "--initial-position", "0.005", "--t-end", "5", "--json"],
-                       capsys)
+    code, out, _ = run_cli(capsys, "simulate", "--initial-position", "0.005", "--t-end", "5",
+                           "--json")
     d = json.loads(out)
     assert d["event"]["kind"] == "contact" and d["event"]["x"] == pytest.approx(0.007)
     csv = tmp_path / "run.csv"
-    code, _, _ = run(["simulate", "--initial-position", "0.002", "--t-end", "1", "--csv",
-                      str(csv)], capsys)
+    code, _, _ = run_cli(capsys, "simulate", "--initial-position", "0.002", "--t-end", "1", "--csv",
+                         str(csv))
     assert code == 0 and csv.read_text().startswith("t_s,x_m")
 
 
@@ -97,7 +90,7 @@ BAD = [
 @pytest.mark.parametrize(("args", "needle"), BAD)
 def test_bad_input_one_line_exit_2(args: list[str], needle: str,
                                    capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, err = run(args, capsys)
+    code, out, err = run_cli(capsys, *args)
     assert code == 2
     assert out == ""
     assert len(err.strip().splitlines()) == 1 and needle in err and "Traceback" not in err
@@ -123,7 +116,7 @@ def test_bad_design_files(toml: str, needle: str, tmp_path: Path,
                           capsys: pytest.CaptureFixture[str]) -> None:
     f = tmp_path / "d.toml"
     f.write_text(toml)
-    code, out, err = run(["params", "--design", str(f)], capsys)
+    code, out, err = run_cli(capsys, "params", "--design", str(f))
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and needle in err
 
@@ -138,5 +131,5 @@ def test_console_script_runs() -> None:
 def test_help_everywhere(capsys: pytest.CaptureFixture[str]) -> None:
     for cmd in (["--help"], ["params", "--help"], ["equilibria", "--help"],
                 ["simulate", "--help"], ["figure", "--help"]):
-        code, out, _ = run(cmd, capsys)
+        code, out, _ = run_cli(capsys, *cmd)
         assert code == 0 and "Usage" in out

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
+from conftest import cli_error, run_cli
 from magfin.backbone import natural_frequency
-from magfin.cli import main
 from magfin.control import DEFAULT_GAINS, PIDGains, initial_phase, run_pid
 from magfin.design import Design
 from magfin.model import Model, energy, symmetric_model
@@ -121,15 +121,6 @@ def test_initial_phase_is_the_phase_plane_angle() -> None:
     assert initial_phase(1e-3 + 5e-4, 0.0, 5e-4, w) == 0.0
 
 
-def _cli_error(capsys: pytest.CaptureFixture[str], *args: str) -> str:
-    with pytest.raises(SystemExit) as exc:
-        main(list(args))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1
-    return err
-
-
 @pytest.mark.parametrize(("args", "name"), [
     (["--amplitude", "0.004"], "--amplitude"),
     (["--amplitude", "-0.001"], "--amplitude"),
@@ -139,22 +130,21 @@ def _cli_error(capsys: pytest.CaptureFixture[str], *args: str) -> str:
     (["--t-end", "0"], "--t-end"),
 ])
 def test_cli_bad_inputs(capsys: pytest.CaptureFixture[str], args: list[str], name: str) -> None:
-    err = _cli_error(capsys, "control", "--initial-position", "0.002", *args)
+    err = cli_error(capsys, "control", "--initial-position", "0.002", *args)
     assert name in err
     if name == "--amplitude" and "0.004" in args:
         assert "saddles" in err and "3.48394" in err
 
 
 def test_cli_initial_position_in_magnet(capsys: pytest.CaptureFixture[str]) -> None:
-    assert "--initial-position" in _cli_error(capsys, "control", "--initial-position", "0.0095")
+    assert "--initial-position" in cli_error(capsys, "control", "--initial-position", "0.0095")
 
 
 def test_cli_json(capsys: pytest.CaptureFixture[str], model: Model) -> None:
-    with pytest.raises(SystemExit) as exc:
-        main(["control", "--initial-position", "0.001", "--damping-ratio", "0.1", "--t-end",
-              "2", "--json"])
-    assert exc.value.code == 0
-    d = json.loads(capsys.readouterr().out)
+    code, out, _ = run_cli(capsys, "control", "--initial-position", "0.001", "--damping-ratio",
+                           "0.1", "--t-end", "2", "--json")
+    assert code == 0
+    d = json.loads(out)
     for key in ("frequency_hz", "phase", "rms_error", "max_error", "max_control_accel",
                 "max_control_force", "x_at_max_force", "turns", "work_per_cycle",
                 "settling_time"):

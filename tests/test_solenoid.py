@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.constants import mu_0
 
-from magfin.cli import main
+from conftest import cli_error, run_cli
 from magfin.control import run_pid
 from magfin.design import Design
 from magfin.model import Model
@@ -82,27 +82,18 @@ def test_turns_grow_with_damping(model: Model, paper: Design) -> None:
     assert 1.5 < n05 / n02 < 2.5 + 1e-9  # linear in gamma (2.5x) minus the larger tracking error
 
 
-def _cli_error(capsys: pytest.CaptureFixture[str], *args: str) -> str:
-    with pytest.raises(SystemExit) as exc:
-        main(list(args))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1
-    return err
-
-
 def test_cli_bad_inputs(capsys: pytest.CaptureFixture[str]) -> None:
-    assert "--current-limit" in _cli_error(capsys, "solenoid", "--current-limit", "0")
-    assert "--damping-ratios" in _cli_error(capsys, "solenoid", "--damping-ratios", "a,b")
-    assert "--damping-ratios" in _cli_error(capsys, "solenoid", "--damping-ratios", "-0.1")
-    assert "--coil-radius" in _cli_error(capsys, "solenoid", "--coil-radius", "-1")
+    assert "--current-limit" in cli_error(capsys, "solenoid", "--current-limit", "0")
+    assert "--damping-ratios" in cli_error(capsys, "solenoid", "--damping-ratios", "a,b")
+    assert "--damping-ratios" in cli_error(capsys, "solenoid", "--damping-ratios", "-0.1")
+    assert "--coil-radius" in cli_error(capsys, "solenoid", "--coil-radius", "-1")
 
 
 def test_cli_json(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as exc:
-        main(["solenoid", "--damping-ratios", "0.1", "--starts", "1", "--t-end", "2", "--json"])
-    assert exc.value.code == 0
-    d = json.loads(capsys.readouterr().out)
+    code, out, _ = run_cli(capsys, "solenoid", "--damping-ratios", "0.1", "--starts", "1",
+                           "--t-end", "2", "--json")
+    assert code == 0
+    d = json.loads(out)
     (row,) = d["rows"]
     assert row["damping_ratio"] == 0.1
     assert row["turns_safe"] >= row["turns_peak"] > 0
