@@ -6,6 +6,7 @@ line on stderr and exit status 2.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import math
@@ -106,9 +107,8 @@ def resolve(design_file: Path | None = None, **over: float | None) -> tuple[Desi
         k = changes.get("k", model.k)
         if k > 0:
             changes["gamma"] = 2 * q * math.sqrt(k)
-    for name in ("k",):
-        if name in changes and changes[name] <= 0:
-            raise MagfinError(f"--{name}", changes[name], "a finite number > 0 (s^-2)")
+    if "k" in changes and changes["k"] <= 0:
+        raise MagfinError("--k", changes["k"], "a finite number > 0 (s^-2)")
     if "alpha" in changes and changes["alpha"] <= 1:
         raise MagfinError("--alpha", changes["alpha"], "a finite number > 1")
     return design, model.replace(**changes)
@@ -276,15 +276,6 @@ def figure(design: Design, model: Model, name: str, out_dir: Path) -> None:
     for p in write_figure(fig, out_dir, name):
         click.echo(str(p))
 
-def _amplitude_list(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        values = []
-    if not values:
-        raise MagfinError("--amplitudes", text, "comma-separated numbers (m), e.g. 1e-3,-2e-3")
-    return values
-
 
 @cli.command("backbone")
 @with_model
@@ -325,7 +316,7 @@ def backbone_cmd(design: Design, model: Model, amplitude_text: str | None, n_poi
                            f"{table.error:.2g} relative in frequency)")
             return
     if amplitude_text is not None:
-        amps = _amplitude_list(amplitude_text)
+        amps = _floats("--amplitudes", amplitude_text, "(m), e.g. 1e-3,-2e-3")
     else:
         an = analyse(model.replace(gamma=0.0))
         if an.amplitude_limits is None:
@@ -439,8 +430,6 @@ def _coil(design: Design, current_limit: float | None, coil_radius: float | None
         if not math.isfinite(coil_radius) or coil_radius <= 0:
             raise MagfinError("--coil-radius", coil_radius, "a finite number > 0 (m)")
         changes["radius"] = coil_radius
-    import dataclasses
-
     return dataclasses.replace(design.coil, **changes)
 
 
@@ -518,13 +507,15 @@ def solenoid(design: Design, model: Model, amplitude: float, kp: float, ki: floa
                 f"{1e3 * coil.current_limit:g} mA, coil radius {1e3 * coil.radius:g} mm", rows)
 
 
-def _floats(name: str, text: str) -> list[float]:
+def _floats(name: str, text: str, hint: str = "") -> list[float]:
+    """Parse a comma-separated list of finite numbers given to option ``name``."""
+    want = "one or more comma-separated finite numbers" + (f" {hint}" if hint else "")
     try:
         vals = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise MagfinError(name, text, "comma-separated numbers") from None
+        raise MagfinError(name, text, want) from None
     if not vals or not all(math.isfinite(v) for v in vals):
-        raise MagfinError(name, text, "one or more comma-separated finite numbers")
+        raise MagfinError(name, text, want)
     return vals
 
 
