@@ -28,7 +28,13 @@ from scipy.interpolate import CubicSpline
 from magfin.equilibria import EquilibriumAnalysis, analyse
 from magfin.errors import MagfinError, check_finite
 from magfin.model import Model, potential
-from magfin.period import NODE_SCHEDULE, Backbone, exact_period, natural_frequency
+from magfin.period import (
+    NODE_SCHEDULE,
+    Backbone,
+    exact_period,
+    natural_frequency,
+    release_limits,
+)
 from magfin.simulate import DEFAULT_CONTACT, simulate
 
 __all__ = [
@@ -53,15 +59,9 @@ FloatArray = NDArray[np.float64]
 
 def _center_and_limits(model: Model) -> tuple[EquilibriumAnalysis, float, tuple[float, float]]:
     an = analyse(model.replace(gamma=0.0))
-    if an.center is None:
-        raise MagfinError("amplitude", None, "a design with a center: this one has none, so "
-                          "there is no bounded oscillation")
-    if an.amplitude_limits is None:
-        # no saddles: both magnets next to the fin repel near it, the potential rises without
-        # bound towards them, and every release short of a magnet is a closed orbit
-        lo, hi = model.domain
-        return an, an.center.x, (lo - an.center.x, hi - an.center.x)
-    return an, an.center.x, an.amplitude_limits
+    limits = release_limits(model, an)
+    assert an.center is not None  # release_limits refuses a design without one
+    return an, an.center.x, limits
 
 
 # --------------------------------------------------------------------------- the paper's method
@@ -133,7 +133,8 @@ def _peak(freqs: FloatArray, mag: FloatArray) -> tuple[float, float]:
 
 def spectral_frequency(model: Model, amplitudes: ArrayLike, *, t_sim: float = 20.0,
                        sample_rate: float | None = None, rtol: float = 1e-10,
-                       contact_distance: float = DEFAULT_CONTACT) -> Spectrum:
+                       contact_distance: float = DEFAULT_CONTACT,
+                       analysis: EquilibriumAnalysis | None = None) -> Spectrum:
     """The paper's method: simulate, window, power spectrum, interpolated main peak.
 
     Parameters
@@ -151,15 +152,18 @@ def spectral_frequency(model: Model, amplitudes: ArrayLike, *, t_sim: float = 20
         Relative tolerance of the DOP853 integration.
     contact_distance
         Contact distance of the fin magnet (m), passed to the simulator.
+    analysis
+        ``analyse(model)``, if already at hand (saves the fixed-point search).
 
     Returns
     -------
     Spectrum
     """
     t_sim = check_finite("t-sim", t_sim, positive=True, unit="s")
-    exact = exact_period(model, amplitudes)
+    an = analyse(model.replace(gamma=0.0)) if analysis is None else analysis
+    exact = exact_period(model, amplitudes, analysis=an)
     undamped = model.replace(gamma=0.0)
-    f0 = 1 / exact_period(model, [0.0]).period[0]
+    f0 = 1 / exact_period(model, [0.0], analysis=an).period[0]
     fs = max(64.0, 64 * f0) if sample_rate is None else check_finite(
         "sample-rate", sample_rate, positive=True, unit="Hz")
     f_lo = min(f0, float(exact.frequency_hz.min()))
@@ -458,15 +462,17 @@ PAPER_AMPLITUDES = (1e-3, 2e-3, 3e-3)
 
 
 def contact_free(model: Model, amplitudes: ArrayLike,
-                 contact_distance: float = DEFAULT_CONTACT) -> NDArray[np.bool_]:
+                 contact_distance: float = DEFAULT_CONTACT, *,
+                 analysis: EquilibriumAnalysis | None = None) -> NDArray[np.bool_]:
     """Which releases (m from the center, at rest) swing clear of the magnets' contact zones.
 
     An orbit can lie inside the separatrix and still reach a magnet's body when the contact
     distance (m) exceeds the saddle's distance from the magnet; such releases cannot be simulated.
+    ``analysis`` is ``analyse(model)`` if already at hand.
     """
     a = np.atleast_1d(np.asarray(amplitudes, dtype=float))
     lo, hi = model.domain
-    bb = exact_period(model, a)
+    bb = exact_period(model, a, analysis=analysis)
     return np.asarray((bb.turning_left > lo + contact_distance)
                       & (bb.turning_right < hi - contact_distance))
 
@@ -475,13 +481,13 @@ def figure_amplitudes(model: Model, contact_distance: float = DEFAULT_CONTACT
                       ) -> tuple[float, ...]:
     """:data:`PAPER_AMPLITUDES` if they fit inside the separatrix on the +x side and clear of the
     magnets, otherwise 0.3, 0.6 and 0.9 of the largest such reach (m)."""
-    _, _, limits = _center_and_limits(model)
+    an, _, limits = _center_and_limits(model)
     if PAPER_AMPLITUDES[-1] < limits[1] and contact_free(model, PAPER_AMPLITUDES,
-                                                         contact_distance).all():
+                                                         contact_distance, analysis=an).all():
         return PAPER_AMPLITUDES
     reach = min(-limits[0], limits[1])
     fractions = np.linspace(0.999, 0.01, 200)
-    ok = contact_free(model, fractions * reach, contact_distance)
+    ok = contact_free(model, fractions * reach, contact_distance, analysis=an)
     reach *= float(fractions[np.argmax(ok)]) if ok.any() else 0.0
     if reach <= 0:
         raise MagfinError("contact_distance", contact_distance,
@@ -595,11 +601,13 @@ def fig4_data(model: Model, amplitudes: ArrayLike = (1e-3, 2e-3, 3e-3), *, t_sim
     if isinstance(inset_points, bool) or not isinstance(inset_points, int) or inset_points < 1:
         raise MagfinError("inset-points", inset_points, "an integer >= 1")
     an, _, limits = _center_and_limits(model)
-    spectra = spectral_frequency(model, amplitudes, t_sim=t_sim, contact_distance=contact_distance)
+    spectra = spectral_frequency(model, amplitudes, t_sim=t_sim,
+                                 contact_distance=contact_distance, analysis=an)
     ia = limits[1] * np.linspace(0.97 / inset_points, 0.97, inset_points)
-    ia = ia[contact_free(model, ia, contact_distance)]
-    inset = spectral_frequency(model, ia, t_sim=t_sim, contact_distance=contact_distance)
+    ia = ia[contact_free(model, ia, contact_distance, analysis=an)]
+    inset = spectral_frequency(model, ia, t_sim=t_sim, contact_distance=contact_distance,
+                               analysis=an)
     grid = np.concatenate([limits[0] * (1 - np.geomspace(1e-4, 1, 200)),
                            limits[1] * (1 - np.geomspace(1, 1e-4, 200))])
-    grid = grid[contact_free(model, grid, contact_distance)]
+    grid = grid[contact_free(model, grid, contact_distance, analysis=an)]
     return Fig4Data(spectra, inset, exact_period(model, grid, analysis=an), limits)

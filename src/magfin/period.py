@@ -281,7 +281,10 @@ class _Well:
         return out
 
 
-def _limits(model: Model, an: EquilibriumAnalysis) -> tuple[float, float]:
+def release_limits(model: Model, an: EquilibriumAnalysis) -> tuple[float, float]:
+    """(negative, positive) displacements from the center (m) bounding releases at rest that
+    stay on a closed orbit: the separatrix's turning points, or, for a design without saddles
+    (magnets that repel near the fin, so V rises without bound towards them), the magnets."""
     if an.center is None:
         raise MagfinError("amplitude", None, "a design with a center: this one has none, so there "
                           "is no bounded oscillation (c/k too large, or bias too strong)")
@@ -414,7 +417,7 @@ def exact_period(model: Model, amplitudes: ArrayLike, *, nodes: int | None = Non
         or for a model without a center.
     """
     an = analyse(model.replace(gamma=0.0)) if analysis is None else analysis
-    limits = _limits(model, an)
+    limits = release_limits(model, an)
     amp = _check_amplitudes(amplitudes, an, limits)
     assert an.center is not None
     xc = an.center.x
