@@ -47,10 +47,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from magfin.equilibria import analyse
+from magfin.equilibria import EquilibriumAnalysis, analyse
 from magfin.errors import MagfinError, check_finite
 from magfin.model import Model, force
-from magfin.simulate import DEFAULT_CONTACT, Event, check_initial_position
+from magfin.period import natural_frequency
+from magfin.simulate import DEFAULT_CONTACT, Event, check_initial_position, contact_events
 
 FloatArray = NDArray[np.float64]
 
@@ -251,8 +252,7 @@ class ControlRun:
     @property
     def last_mask(self) -> NDArray[np.bool_]:
         """Samples in the last ``metrics.last_periods`` reference periods."""
-        span = self.metrics.last_periods * self.reference.period
-        return np.asarray(self.t >= self.t[-1] - span * (1 + 1e-12))
+        return _last_window(self.t, self.reference.period, self.metrics.last_periods)
 
     def to_dict(self, series: bool = False) -> dict[str, Any]:
         """Metrics, gains and events; with ``series`` also the time series (lists)."""
@@ -268,14 +268,15 @@ class ControlRun:
         return d
 
 
-def check_amplitude(model: Model, amplitude: float, contact_distance: float) -> float:
+def check_amplitude(model: Model, amplitude: float, contact_distance: float, *,
+                    analysis: EquilibriumAnalysis | None = None) -> float:
     """The center x* if ``amplitude`` (m) gives a bounded orbit about it, else MagfinError.
 
     The orbit released at rest at x* + A must stay inside the saddles' separatrix (the analysis'
-    ``amplitude_limits``) and clear of the magnets.
+    ``amplitude_limits``) and clear of the magnets. ``analysis`` is ``analyse(model)`` if at hand.
     """
     a = check_finite("--amplitude", amplitude, positive=True, unit="m")
-    an = analyse(model.replace(gamma=0.0))
+    an = analyse(model.replace(gamma=0.0)) if analysis is None else analysis
     if an.center is None:
         raise MagfinError("design", "no center", "a design with a center (stable orbits) to track")
     xc = an.center.x
@@ -291,13 +292,6 @@ def check_amplitude(model: Model, amplitude: float, contact_distance: float) -> 
     if not a < limit:
         raise MagfinError("--amplitude", a, f"0 < A < {limit:.6g} m ({where})")
     return xc
-
-
-def natural_frequency_at(model: Model, amplitude: float) -> float:
-    """Natural frequency (Hz) of the conservative orbit of amplitude ``amplitude`` (m)."""
-    from magfin.backbone import natural_frequency
-
-    return float(natural_frequency(model.replace(gamma=0.0), amplitude))
 
 
 def run_pid(model: Model, amplitude: float, x0: float, *, mass: float, v0: float = 0.0,
@@ -341,11 +335,12 @@ def run_pid(model: Model, amplitude: float, x0: float, *, mass: float, v0: float
     ControlRun
     """
     mass = check_finite("mass", mass, positive=True, unit="kg")
-    xc = check_amplitude(model, amplitude, contact_distance)
+    an = analyse(model.replace(gamma=0.0))
+    xc = check_amplitude(model, amplitude, contact_distance, analysis=an)
     x0 = check_initial_position(model, x0, contact_distance, "--initial-position")
     v0 = check_finite("initial velocity", v0, unit="m/s")
     if frequency_hz is None:
-        frequency_hz = natural_frequency_at(model, amplitude)
+        frequency_hz = natural_frequency(model, amplitude, analysis=an)
     f = check_finite("frequency", frequency_hz, positive=True, unit="Hz")
     omega = 2 * math.pi * f
     ref = Reference(amplitude, omega, initial_phase(x0, v0, xc, omega), xc)
@@ -364,23 +359,12 @@ def run_pid(model: Model, amplitude: float, x0: float, *, mass: float, v0: float
         fc = kp * e + kd * (ref.velocity(t) - v) + ki * z
         return np.array([v, float(force(model, x)) - g * v + fc, e])
 
-    lo, hi = model.domain
-
-    def hit_left(t: float, y: FloatArray) -> float:
-        return float(y[0] - (lo + contact_distance))
-
-    def hit_right(t: float, y: FloatArray) -> float:
-        return float((hi - contact_distance) - y[0])
-
-    for ev in (hit_left, hit_right):
-        ev.terminal = True  # type: ignore[attr-defined]
-        ev.direction = -1  # type: ignore[attr-defined]
     n = max(2, math.ceil(t_end / ref.period * samples_per_period) + 1)
     te = np.linspace(0.0, t_end, n)
     # absolute tolerances a fraction rtol of each state's scale: A, A omega, A/omega
     atol = rtol * amplitude * np.array([1.0, omega, 1.0 / omega])
     sol = solve_ivp(fun, (0.0, t_end), [x0, v0, 0.0], method="DOP853", t_eval=te, rtol=rtol,
-                    atol=atol, events=[hit_left, hit_right])
+                    atol=atol, events=contact_events(model, contact_distance))
     events = tuple(Event("contact", float(tt), float(yy[0]))
                    for tev, yev in zip(sol.t_events, sol.y_events, strict=True)
                    for tt, yy in zip(tev, yev, strict=True))
@@ -390,6 +374,11 @@ def run_pid(model: Model, amplitude: float, x0: float, *, mass: float, v0: float
     metrics = _metrics(t, x, v, xd, fc, ref, mass, last_periods, settle_fraction)
     return ControlRun(t=t, x=x, v=v, x_d=xd, v_d=vd, F_c=fc, integral=z, reference=ref,
                       gains=gains, mass=mass, metrics=metrics, events=events, nfev=int(sol.nfev))
+
+
+def _last_window(t: FloatArray, period: float, periods: int) -> NDArray[np.bool_]:
+    """Samples of ``t`` (s) in the last ``periods`` periods of length ``period`` (s)."""
+    return np.asarray(t >= t[-1] - periods * period * (1 + 1e-12))
 
 
 def _rms(y: FloatArray, t: FloatArray) -> float:
@@ -403,7 +392,7 @@ def _metrics(t: FloatArray, x: FloatArray, v: FloatArray, xd: FloatArray, fc: Fl
              ) -> ControlMetrics:
     e = xd - x
     ae = np.abs(e)
-    last = t >= t[-1] - last_periods * ref.period * (1 + 1e-12)
+    last = _last_window(t, ref.period, last_periods)
     tl = t[last]
     span = tl[-1] - tl[0]
     i = int(np.argmax(np.abs(fc)))

@@ -109,6 +109,25 @@ def check_initial_position(model: Model, x0: float, contact_distance: float,
     return x0
 
 
+def contact_events(model: Model, contact_distance: float) -> tuple[Any, Any]:
+    """Terminal ``solve_ivp`` events for touching the left and right magnet (state y[0] = x, m).
+
+    Each crosses zero, downward, when x comes within ``contact_distance`` (m) of the magnet.
+    """
+    lo, hi = model.domain
+
+    def hit_left(t: float, y: NDArray[np.float64]) -> float:
+        return float(y[0] - (lo + contact_distance))
+
+    def hit_right(t: float, y: NDArray[np.float64]) -> float:
+        return float((hi - contact_distance) - y[0])
+
+    for ev in (hit_left, hit_right):
+        ev.terminal = True  # type: ignore[attr-defined]
+        ev.direction = -1  # type: ignore[attr-defined]
+    return hit_left, hit_right
+
+
 def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
              forcing: Forcing | None = None, n_samples: int | None = None,
              t_eval: ArrayLike | None = None, rtol: float = 1e-12, atol: float = 1e-16,
@@ -144,7 +163,6 @@ def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
     t_end = check_finite("t-end", t_end, positive=True, unit="s")
     v0 = check_finite("initial velocity", v0, unit="m/s")
     x0 = check_initial_position(model, x0, contact_distance)
-    lo, hi = model.domain
     if t_eval is None:
         if n_samples is None:
             w = np.sqrt(max(model.k, 1e-300))
@@ -160,16 +178,7 @@ def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
             a += forcing(t, x, v)
         return np.array([v, a])
 
-    def hit_left(t: float, y: NDArray[np.float64]) -> float:
-        return float(y[0] - (lo + contact_distance))
-
-    def hit_right(t: float, y: NDArray[np.float64]) -> float:
-        return float((hi - contact_distance) - y[0])
-
-    events: list[Any] = [hit_left, hit_right]
-    for ev in events:
-        ev.terminal = True
-        ev.direction = -1
+    events: list[Any] = list(contact_events(model, contact_distance))
     saddles: list[tuple[float, int]] = []
     if detect_escape:
         an = analyse(model)
