@@ -76,19 +76,14 @@ def fig1(design: Design, model: Model) -> Figure:
 @register("fig6")
 def fig6(design: Design, model: Model) -> Figure:
     """Paper Fig. 6: the PID from x(0) in {A, 0.5 A, 1.25 A} at rest, Q = 0 and Q = 0.5."""
-    import math
-
-    from magfin.control import DEFAULT_AMPLITUDE, PAPER_STARTS, check_amplitude, run_pid
+    from magfin.control import DEFAULT_AMPLITUDE
     from magfin.plotting.fig6 import plot_fig6
+    from magfin.report_tables import PAPER_DAMPING_RATIOS
+    from magfin.solenoid import turns_versus_damping
 
-    rows = []
-    for q in (0.0, 0.5):
-        m = model.replace(gamma=2 * q * math.sqrt(model.k))
-        xc = check_amplitude(m, DEFAULT_AMPLITUDE, design.contact)
-        runs = [run_pid(m, DEFAULT_AMPLITUDE, xc + s * DEFAULT_AMPLITUDE, mass=design.mass,
-                        contact_distance=design.contact) for s in PAPER_STARTS]
-        rows.append((q, runs))
-    return plot_fig6(rows)
+    table = turns_versus_damping(design, model, DEFAULT_AMPLITUDE,
+                                 damping_ratios=PAPER_DAMPING_RATIOS)
+    return plot_fig6([(r.damping_ratio, r.runs) for r in table.rows])
 
 
 @register("fig3")

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -160,10 +160,9 @@ class CoilDrive:
     electrical_power_mean: float
 
     def to_dict(self) -> dict[str, Any]:
-        return {"peak_current": self.peak_current, "joule_power_peak": self.joule_power_peak,
-                "joule_power_mean": self.joule_power_mean,
-                "mechanical_power_mean": self.mechanical_power_mean,
-                "electrical_power_mean": self.electrical_power_mean}
+        """The scalars (the time series stay out of the JSON)."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("t",
+                                                                                      "current")}
 
 
 @dataclass(frozen=True)
@@ -216,14 +215,8 @@ class SolenoidSizing:
     drives: tuple[CoilDrive, ...]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"turns_peak": self.turns_peak, "turns_safe": self.turns_safe,
-                "turns_steady": self.turns_steady, "turns": self.turns,
-                "max_force": self.max_force, "x_at_max_force": self.x_at_max_force,
-                "x_at_turns_safe": self.x_at_turns_safe, "current_limit": self.current_limit,
-                "coil_radius": self.coil_radius, "coil_area": self.coil_area,
-                "wire_length": self.wire_length, "resistance": self.resistance,
-                "winding_area": self.winding_area,
-                "drives": [d.to_dict() for d in self.drives]}
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "drives"}
+        return {**d, "drives": [dr.to_dict() for dr in self.drives]}
 
 
 def _drive(run: ControlRun, per_turn: FloatArray, turns: float, resistance: float) -> CoilDrive:
