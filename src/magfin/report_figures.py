@@ -2,23 +2,21 @@
 
 A figure is drawn by its maker in :data:`magfin.figures.FIGURES`, or adapted to the design
 (:func:`magfin.report_sections.adapted_figure`), or left out with the reason. Drawing
-(:func:`figure_task`) writes nothing and works in any process; :func:`keep_figure` writes the
-rendered files into the report folder.
+(:func:`figure_task`) writes nothing; :func:`keep_figure` writes PNG and SVG into the report
+folder.
 """
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 
 from matplotlib.figure import Figure
 
 from magfin.design import Design
-from magfin.equilibria import analyse
+from magfin.equilibria import EquilibriumAnalysis
 from magfin.errors import MagfinError
-from magfin.figures import FIGURES
+from magfin.figures import FIGURES, write_figure
 from magfin.model import Model
-from magfin.plotting.style import style
 from magfin.report_sections import RunState, adapted_figure
 
 
@@ -79,46 +77,35 @@ FIGURE_SPECS = (
 
 
 
-def _render(fig: Figure) -> dict[str, bytes]:
-    """PNG and SVG bytes of ``fig`` in magfin's style (what ``write_figure`` saves)."""
-    out = {}
-    with style():
-        for ext in ("png", "svg"):
-            buf = io.BytesIO()
-            fig.savefig(buf, format=ext)
-            out[ext] = buf.getvalue()
-    return out
-
-
 @dataclass(frozen=True)
 class DrawnFigure:
-    """A figure rendered (``files``: extension -> bytes) or left out (``reason``)."""
+    """A figure drawn (``figure``) or left out (``reason``), with a note on how it was adapted."""
 
     name: str
-    files: dict[str, bytes]
+    figure: Figure | None
     reason: str | None
     note: str | None
 
 
-def figure_task(design: Design, model: Model, spec: FigureSpec) -> DrawnFigure:
-    """Draw one figure for a design, in any process; nothing is written."""
-    analysis = analyse(model.replace(gamma=0.0))
+def figure_task(design: Design, model: Model, spec: FigureSpec,
+                analysis: EquilibriumAnalysis) -> DrawnFigure:
+    """Draw one figure for a design (``analysis`` is ``analyse(model)``); nothing is written."""
     if spec.needs_center and analysis.center is None:
-        return DrawnFigure(spec.name, {}, "it needs a center, and this design has none", None)
+        return DrawnFigure(spec.name, None, "it needs a center, and this design has none", None)
     try:
         adapted = adapted_figure(design, model, analysis, spec.name)
         fig, note = adapted or (FIGURES[spec.name](design, model), None)
     except MagfinError as exc:
-        return DrawnFigure(spec.name, {}, f"it does not apply to this design: it needs "
+        return DrawnFigure(spec.name, None, f"it does not apply to this design: it needs "
                            f"{exc.allowed}", None)
-    return DrawnFigure(spec.name, _render(fig), None, note)
+    return DrawnFigure(spec.name, fig, None, note)
 
 
 def keep_figure(run: RunState, spec: FigureSpec, drawn: DrawnFigure) -> None:
     """Write a drawn figure into the report folder and record it (or why it is missing)."""
-    for ext, data in drawn.files.items():
-        (run.folder / f"{spec.name}.{ext}").write_bytes(data)
-        run.files[f"{spec.name}.{ext}"] = f"Fig. {spec.name[3:]}: {spec.title}"
+    if drawn.figure is not None:
+        for p in write_figure(drawn.figure, run.folder, spec.name):
+            run.files[p.name] = f"Fig. {spec.name[3:]}: {spec.title}"
     run.figures[spec.name] = drawn.reason
     if drawn.note is not None:
         run.figure_notes[spec.name] = drawn.note
