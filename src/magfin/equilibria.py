@@ -233,7 +233,6 @@ def search_domain(model: Model) -> tuple[float, float]:
     return lo + SEARCH_MARGIN * width, hi - SEARCH_MARGIN * width
 
 
-
 def fixed_points(model: Model) -> tuple[FixedPoint, ...]:
     """All fixed points between the magnets next to the fin, sorted by x.
 
@@ -291,6 +290,10 @@ def _separatrix_limits(model: Model, xc: float, low: FixedPoint, sl: FixedPoint 
     e = low.energy
     lo, hi = search_domain(model)
     out = []
+
+    def g(x: float) -> float:
+        return float(potential(model, x)) - e
+
     for s, edge in ((sl, lo), (sr, hi)):
         # a saddle level with the lower one to rounding (symmetric designs) is itself the limit:
         # root-finding V = E there would only resolve x to the square root of rounding
@@ -301,8 +304,6 @@ def _separatrix_limits(model: Model, xc: float, low: FixedPoint, sl: FixedPoint 
             out.append(s.x - xc)
             continue
         far = edge if s is None else s.x
-        def g(x: float) -> float:
-            return float(potential(model, x)) - e
         if g(far) < 0:  # energy never reaches the separatrix's on this side before `far`
             out.append(far - xc)
             continue

@@ -76,7 +76,6 @@ FIGURE_SPECS = (
 )
 
 
-
 @dataclass(frozen=True)
 class DrawnFigure:
     """A figure drawn (``figure``) or left out (``reason``), with a note on how it was adapted."""

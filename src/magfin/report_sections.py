@@ -32,7 +32,6 @@ from magfin.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable, turns_ver
 DIGEST_FRACTIONS = np.array([0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99, 0.999])
 
 
-
 @dataclass
 class RunState:
     """What a reproduction has computed and written so far (mutable while it runs).
