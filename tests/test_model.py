@@ -70,3 +70,17 @@ def test_critical_ratio_general_alpha() -> None:
         m = symmetric_model(ck * 100.0, 100.0, 0.01, alpha=alpha)
         assert abs(determinant(m, 0.0)) <= 1e-12 * 100
     assert critical_ratio(0.01) == pytest.approx(0.01**5 / 8, rel=1e-15)
+
+
+def test_jacobian_rhs_and_magnet_force_agree_with_force(model: Model) -> None:
+    from magfin.model import jacobian, magnet_force, rhs
+
+    m = model.replace(gamma=3.0, bias=1e-10)
+    x = 1.3e-3
+    j = jacobian(m, x)
+    # Det(J) of [[0, 1], [F', -gamma]] is -F' = determinant(); trace is -gamma (paper eqs.)
+    assert np.linalg.det(j) == pytest.approx(float(determinant(m, x)), rel=1e-12)
+    assert np.trace(j) == -3.0
+    xd, vd = rhs(m, x, 0.02, 0.5)
+    assert xd == 0.02 and vd == pytest.approx(float(force(m, x)) - 3.0 * 0.02 + 0.5, rel=1e-14)
+    assert float(magnet_force(m, x)) == pytest.approx(float(force(m, x)) + m.k * x, rel=1e-14)

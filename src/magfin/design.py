@@ -66,10 +66,6 @@ def beam_stiffness(youngs_modulus: float, length: float, width: float, thickness
     return youngs_modulus * j * 3 * length / (y**2 * (length - y) ** 2)
 
 
-def _num(table: dict[str, Any], key: str, where: str, **kw: Any) -> float:
-    return check_finite(f"{where}{key}", table[key], **kw)
-
-
 @dataclass(frozen=True)
 class CylinderMagnet:
     """A cylindrical permanent magnet magnetised along its axis (the motion axis).
