@@ -469,3 +469,9 @@ def test_repelling_magnets_have_bounded_orbits_everywhere() -> None:
     assert d.separatrix_x.size == 0 and d.saddles == ()
     # stiffer than the bare beam: Det(0) = k + 8|c|/x0^5 > k
     assert d.frequency_hz[0] > math.sqrt(439.3) / (2 * math.pi)
+
+
+def test_cli_table_unwritable(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    from conftest import cli_error
+
+    assert "--table" in cli_error(capsys, "backbone", "--table", str(tmp_path / "no" / "t.csv"))

@@ -305,8 +305,12 @@ def backbone_cmd(design: Design, model: Model, amplitude_text: str | None, n_poi
                           "one of --amplitudes or --n, not both")
     if table_file is not None:
         table = FrequencyTable.build(model, table_points)
-        path = (table.to_json(table_file) if table_file.suffix.lower() == ".json"
-                else table.to_csv(table_file))
+        try:
+            path = (table.to_json(table_file) if table_file.suffix.lower() == ".json"
+                    else table.to_csv(table_file))
+        except OSError as exc:
+            raise MagfinError("--table", str(table_file),
+                              f"a file path that can be written ({exc.strerror})") from None
         if amplitude_text is None and n_points is None:
             if as_json:
                 emit_json({"table": str(path), "points": len(table.amplitudes),
