@@ -4,6 +4,7 @@ design -> model path that keeps what a design states."""
 from __future__ import annotations
 
 import math
+import pickle
 from dataclasses import dataclass
 from typing import Any
 
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from magfin.control import Controller, Reference, run_control
+from magfin.control import PID, Controller, PIDGains, Reference, closed_loop_rhs, run_control
 from magfin.design import Design
 from magfin.forcelaw import ForceLaw, PowerLaw
 from magfin.model import (
@@ -19,8 +20,10 @@ from magfin.model import (
     force,
     force_derivative,
     force_magnitude,
+    force_scalar,
     potential,
     rhs,
+    scalar_rhs,
     symmetric_model,
 )
 from magfin.period import exact_period
@@ -74,6 +77,39 @@ def test_rhs_is_the_force_law(model: Model) -> None:
     for x, v in zip(xs, vs, strict=True):
         one = rhs(m, 0.0, np.array([x, v]), 0.25)
         assert one[1] == pytest.approx(float(force(m, x)) - 3.0 * v + 0.25, rel=1e-14, abs=1e-18)
+
+
+@pytest.mark.parametrize("general", [False, True])
+def test_the_plain_float_closures_are_rhs(model: Model, general: bool) -> None:
+    # scalar_rhs (simulate's inner loop) computes what rhs does for one state, to the last bit
+    m = model.replace(gamma=3.0, drag=0.7, bias=1e-10)
+    m = _as_general(m) if general else m
+    for x, v in [(-2e-3, 0.01), (0.0, -0.02), (1.5e-3, 0.0)]:
+        y = np.array([x, v])
+        assert scalar_rhs(m)(0.5, y) == rhs(m, 0.5, y).tolist()
+        push = scalar_rhs(m, lambda t, x, v: 0.25 * t + x)
+        assert push(0.5, y) == rhs(m, 0.5, y, 0.125 + x).tolist()
+        assert force_scalar(m, x) == float(force(m, x)) or not general
+    # the closure a model keeps is not pickled; the copy builds its own
+    copy = pickle.loads(pickle.dumps(m))
+    assert copy == m and scalar_rhs(copy)(0.5, y) == scalar_rhs(m)(0.5, y)
+
+
+def test_the_closed_loop_scalar_path_is_the_vectorised_one(model: Model) -> None:
+    m = model.replace(gamma=2.0)
+    ref = Reference(2e-3, 30.0, 0.3, 1e-5)
+    pid = PID(PIDGains(300.0, 50.0, 150.0), ref)
+    for ctl in (pid, _Ramp(0.5)):
+        vector, one = closed_loop_rhs(m, ctl), closed_loop_rhs(m, ctl, scalar=True)
+        for t, y in [(0.0, [2e-3, 0.0, 0.0]), (0.37, [-1e-3, 0.02, 3e-5])]:
+            want = vector(t, np.array(y))
+            assert np.allclose(one(t, np.array(y)), want, rtol=1e-14, atol=0)
+    # the PID's plain-float law is its output and state derivative
+    law = pid.scalar_law()
+    for t, x, v, z in [(0.0, 2e-3, 0.0, 0.0), (1.3, -5e-4, 0.03, 2e-5)]:
+        u, dz = law(t, x, v, [z])
+        assert u == pytest.approx(pid.output(t, x, v, np.array([z])), rel=1e-14)
+        assert dz == pytest.approx(list(pid.state_derivative(t, x, v, np.array([z]))), rel=1e-14)
 
 
 @dataclass(frozen=True)

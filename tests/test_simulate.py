@@ -83,3 +83,19 @@ def test_bad_runs(model: Model, kw: dict[str, float], param: str) -> None:
     with pytest.raises(MagfinError) as info:
         simulate(model, args["x0"], 0.0, args["t_end"])
     assert info.value.parameter == param
+
+
+def test_step_budget_ends_a_run_with_an_error(model: Model,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    from magfin.control import run_pid
+    from magfin.simulate import IntegrationError
+
+    # 10 s take several hundred steps at rtol 1e-12: a budget of 100 stops the run early
+    monkeypatch.setenv("MAGFIN_MAX_STEPS", "100")
+    with pytest.raises(IntegrationError, match="MAGFIN_MAX_STEPS") as info:
+        simulate(model, 2e-3, 0.0, 10.0)
+    assert "of 10 s" in str(info.value.value)
+    with pytest.raises(IntegrationError, match="MAGFIN_MAX_STEPS"):
+        run_pid(model, 2e-3, 2e-3, mass=1e-3)
+    monkeypatch.setenv("MAGFIN_MAX_STEPS", "1e5")
+    assert simulate(model, 2e-3, 0.0, 10.0).t[-1] == 10.0

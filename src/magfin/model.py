@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,6 +35,15 @@ from magfin.errors import MagfinError, check_finite
 from magfin.forcelaw import ForceLaw, PowerLaw
 
 FloatArray = NDArray[np.floating[Any]]
+
+#: ``a(x, v)`` (m s^-2) of one state, x (m) and v (m/s) plain floats: :func:`scalar_acceleration`.
+ScalarAcceleration = Callable[[float, float], float]
+
+#: ``fun(t, y) -> [x', v']`` of one state y = (x, v) (1-D, m and m/s), plain floats:
+#: :func:`scalar_rhs`.
+ScalarRhs = Callable[[float, NDArray[np.float64]], list[float]]
+
+_SCALAR_KEY = "_scalar_acceleration"  # where a model keeps its built closure (not pickled)
 
 
 @dataclass(frozen=True)
@@ -150,6 +160,10 @@ class Model:
     def is_power_law(self) -> bool:
         """True when every magnet follows the power law of ``c`` and ``alpha`` (the fast path)."""
         return self.laws is None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the cached plain-float closure of scalar_acceleration is rebuilt on use, not pickled
+        return {k: v for k, v in self.__dict__.items() if k != _SCALAR_KEY}
 
     def replace(self, **changes: Any) -> Model:
         """A copy with some constants changed (validated again)."""
@@ -294,23 +308,88 @@ def rhs(model: Model, t: float, state: ArrayLike, u: ArrayLike = 0.0) -> NDArray
     y = np.asarray(state, dtype=float)
     if y.ndim == 1:  # one state: scalar arithmetic, ~10x cheaper than 0-d array operations
         x, v = float(y[0]), float(y[1])
-        a = force_scalar(model, x) - model.gamma * v - model.drag * abs(v) * v
-        return np.array([v, a + float(u)])  # type: ignore[arg-type]
+        return np.array([v, scalar_acceleration(model)(x, v) + float(u)])  # type: ignore[arg-type]
     x, v = y[0], y[1]
     a = force(model, x) - model.gamma * v - model.drag * np.abs(v) * v
     return np.stack([v, a + np.asarray(u, dtype=float)]).astype(np.float64, copy=False)
 
 
-def force_scalar(model: Model, x: float) -> float:
-    """F(x) (m s^-2) at one position (m), in plain floats: the integrators' inner loop."""
+def scalar_acceleration(model: Model) -> ScalarAcceleration:
+    """The acceleration of one state in plain floats: the integrators' inner loop.
+
+    Parameters
+    ----------
+    model
+        Model constants.
+
+    Returns
+    -------
+    callable
+        ``a(x, v) = F(x) - gamma v - drag |v| v`` (m s^-2) for a position x (m) and velocity
+        v (m/s), the second row of :func:`rhs` without ``u``. For the power law the constants are
+        bound to the closure and no numpy is involved (~0.3 us a call); other force laws go
+        through :func:`force`. Built on first use and kept by the model.
+    """
+    accel: ScalarAcceleration | None = model.__dict__.get(_SCALAR_KEY)
+    if accel is None:
+        accel = _build_scalar_acceleration(model)
+        model.__dict__[_SCALAR_KEY] = accel  # frozen: set like the derived fields, not assigned
+    return accel
+
+
+def _build_scalar_acceleration(model: Model) -> ScalarAcceleration:
+    k, gamma, drag = model.k, model.gamma, model.drag
     if not model.is_power_law:
-        return float(force(model, x))
-    a = model.alpha
-    f = -model.k * x
-    for p, c in zip(model.positions, model.effective_c, strict=True):
-        d = x - p
-        f -= c * math.copysign(abs(d) ** -a, d)
-    return f
+        def general(x: float, v: float) -> float:
+            return float(force(model, x)) - gamma * v - drag * abs(v) * v
+        return general
+    alpha = model.alpha
+    pairs = tuple((p, c) for p, c in zip(model.positions, model.effective_c, strict=True)
+                  if c != 0)
+    copysign = math.copysign
+
+    def power_law(x: float, v: float) -> float:
+        f = -k * x
+        for p, c in pairs:
+            d = x - p
+            f -= c * copysign(abs(d) ** -alpha, d)
+        return f - gamma * v - drag * abs(v) * v
+    return power_law
+
+
+def scalar_rhs(model: Model, forcing: Callable[[float, float, float], float] | None = None
+               ) -> ScalarRhs:
+    """:func:`rhs` of one state as a closure returning a plain list, for ``solve_ivp``.
+
+    Parameters
+    ----------
+    model
+        Model constants.
+    forcing
+        Extra acceleration ``u(t, x, v)`` (m s^-2) for t (s), x (m), v (m/s); None: none.
+
+    Returns
+    -------
+    callable
+        ``fun(t, y) -> [v, a(x, v) + u(t, x, v)]`` (m/s, m s^-2) for a 1-D state y = (x, v)
+        (m, m/s), equal to ``rhs(model, t, y, u)`` (:func:`scalar_acceleration`).
+    """
+    accel = scalar_acceleration(model)
+    if forcing is None:
+        def free(t: float, y: NDArray[np.float64]) -> list[float]:
+            x, v = y.tolist()
+            return [v, accel(x, v)]
+        return free
+
+    def forced(t: float, y: NDArray[np.float64]) -> list[float]:
+        x, v = y.tolist()
+        return [v, accel(x, v) + float(forcing(t, x, v))]
+    return forced
+
+
+def force_scalar(model: Model, x: float) -> float:
+    """F(x) (m s^-2) at one position (m), in plain floats (:func:`scalar_acceleration` at v = 0)."""
+    return scalar_acceleration(model)(x, 0.0)
 
 
 def critical_ratio(x0: float, alpha: float = 4.0) -> float:

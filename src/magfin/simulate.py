@@ -13,7 +13,8 @@ workhorse for sweeps; ``benchmarks/bench_batch.py`` measures it against a loop o
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import functools
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from magfin.equilibria import analyse
 from magfin.errors import MagfinError, check_finite
-from magfin.model import Model, energy, rhs
+from magfin.model import Model, energy, rhs, scalar_rhs
 
 Forcing = Callable[[float, float, float], float]
 
@@ -114,12 +115,13 @@ def contact_events(model: Model, contact_distance: float) -> tuple[Any, Any]:
     Each crosses zero, downward, when x comes within ``contact_distance`` (m) of the magnet.
     """
     lo, hi = model.domain
+    left, right = lo + contact_distance, hi - contact_distance
 
     def hit_left(t: float, y: NDArray[np.float64]) -> float:
-        return float(y[0] - (lo + contact_distance))
+        return y[0] - left
 
     def hit_right(t: float, y: NDArray[np.float64]) -> float:
-        return float((hi - contact_distance) - y[0])
+        return right - y[0]
 
     for ev in (hit_left, hit_right):
         ev.terminal = True  # type: ignore[attr-defined]
@@ -137,7 +139,7 @@ class IntegrationError(MagfinError):
                          "(large k, gamma or gains) needs a shorter t_end or milder values")
 
 
-def integrate(fun: Callable[[float, NDArray[np.float64]], NDArray[np.float64]],
+def integrate(fun: Callable[[float, NDArray[np.float64]], NDArray[np.float64] | Sequence[float]],
               y0: ArrayLike, t_end: float, *, t_eval: NDArray[np.float64],
               rtol: float, atol: float | NDArray[np.float64], events: list[Any] | None = None,
               ) -> Any:
@@ -146,29 +148,21 @@ def integrate(fun: Callable[[float, NDArray[np.float64]], NDArray[np.float64]],
     Returns scipy's solution; a failed solve raises :class:`IntegrationError` instead of
     returning a truncated record, and a terminal event is the only early end. The run is held to
     the step budget of :class:`magfin.budget.Limits` (``MAGFIN_MAX_STEPS``): a stiff run that
-    would take longer ends with that error instead of hanging.
+    would take longer ends with that error instead of hanging. The budget is checked by the
+    solver once per step, so ``fun`` (state in, derivative array or list out) is called bare.
     """
     from scipy.integrate import solve_ivp  # on first use: keeps `import magfin.simulate` light
 
     from magfin.budget import Limits
 
     max_steps = Limits.from_env().steps
-    # DOP853 evaluates the right-hand side 12 times per step (accepted or rejected)
-    budget = [int(12 * max_steps)]
-    reached: list[float] = []
-
-    def counted(t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
-        budget[0] -= 1
-        if budget[0] < 0:
-            reached.append(t)
-            raise _BudgetReachedError
-        return fun(t, y)
-
     try:
-        sol = solve_ivp(counted, (0.0, t_end), np.asarray(y0, dtype=float), method="DOP853",
-                        t_eval=t_eval, rtol=rtol, atol=atol, events=events)
-    except _BudgetReachedError:
-        raise IntegrationError(reached[0], t_end, f"more than {max_steps:.3g} integrator steps, "
+        # DOP853 evaluates the right-hand side 12 times per step (accepted or rejected)
+        sol = solve_ivp(fun, (0.0, t_end), np.asarray(y0, dtype=float),
+                        method=_budgeted_dop853(), max_nfev=12 * max_steps, t_eval=t_eval,
+                        rtol=rtol, atol=atol, events=events)
+    except _BudgetReachedError as reached:
+        raise IntegrationError(reached.t, t_end, f"more than {max_steps:.3g} integrator steps, "
                                "the budget MAGFIN_MAX_STEPS") from None
     if sol.status < 0:
         raise IntegrationError(float(sol.t[-1]) if sol.t.size else 0.0, t_end, sol.message)
@@ -176,7 +170,30 @@ def integrate(fun: Callable[[float, NDArray[np.float64]], NDArray[np.float64]],
 
 
 class _BudgetReachedError(Exception):
-    """Raised inside the right-hand side when the step budget is spent."""
+    """Raised by the solver when the step budget is spent, at time ``t`` (s)."""
+
+    def __init__(self, t: float) -> None:
+        super().__init__(t)
+        self.t = t
+
+
+@functools.cache
+def _budgeted_dop853() -> type:
+    """scipy's DOP853 that raises :class:`_BudgetReachedError` before a step once it has used
+    more than ``max_nfev`` right-hand-side evaluations (built on first use: scipy loads late)."""
+    from scipy.integrate import DOP853
+
+    class BudgetedDOP853(DOP853):
+        def __init__(self, *args: Any, max_nfev: float, **options: Any) -> None:
+            super().__init__(*args, **options)
+            self.max_nfev = max_nfev
+
+        def _step_impl(self) -> tuple[bool, str | None]:
+            if self.nfev > self.max_nfev:
+                raise _BudgetReachedError(float(self.t))
+            return super()._step_impl()
+
+    return BudgetedDOP853
 
 
 def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
@@ -222,9 +239,6 @@ def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
     else:
         te = np.asarray(t_eval, dtype=float)
 
-    def fun(t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
-        return rhs(model, t, y, 0.0 if forcing is None else forcing(t, y[0], y[1]))
-
     events: list[Any] = list(contact_events(model, contact_distance))
     saddles: list[tuple[float, int]] = []
     if detect_escape:
@@ -235,12 +249,12 @@ def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
             saddles.append((an.saddle_right.x, +1))
     for xs, side in saddles:
         def crossed(t: float, y: NDArray[np.float64], xs: float = xs, side: int = side) -> float:
-            return float(side * (y[0] - xs))
+            return side * (y[0] - xs)
         crossed.direction = 1  # type: ignore[attr-defined]
         events.append(crossed)
 
-    sol = integrate(fun, [x0, v0], t_end, t_eval=te[te <= t_end], rtol=rtol, atol=atol,
-                    events=events)
+    sol = integrate(scalar_rhs(model, forcing), [x0, v0], t_end, t_eval=te[te <= t_end],
+                    rtol=rtol, atol=atol, events=events)
     found: list[Event] = []
     end_state: NDArray[np.float64] | None = None
     for i, (tev, yev) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):

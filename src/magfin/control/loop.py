@@ -13,6 +13,7 @@ contact with a magnet; a failed solve is an error, never a short record.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,11 +22,11 @@ from numpy.typing import NDArray
 
 from magfin.control.metrics import ControlMetrics, control_metrics, last_window
 from magfin.control.pid import DEFAULT_GAINS, PID, PIDGains
-from magfin.control.protocol import Controller
+from magfin.control.protocol import Controller, ScalarLaw
 from magfin.control.reference import Reference, natural_reference
 from magfin.equilibria import analyse
 from magfin.errors import MagfinError, check_finite
-from magfin.model import Model, rhs
+from magfin.model import Model, rhs, scalar_acceleration
 from magfin.simulate import (
     DEFAULT_CONTACT,
     Event,
@@ -117,10 +118,47 @@ class ControlRun:
 
 
 
+def closed_loop_rhs(model: Model, controller: Controller, *, scalar: bool = False) -> Any:
+    """``fun(t, y)`` of the closed loop, the model's right-hand side driven by ``controller``.
 
-def closed_loop_rhs(model: Model, controller: Controller
-                    ) -> Any:
-    """``fun(t, y)`` of the closed loop for states y = (x, v, z...) of shape (2 + n_states, ...)."""
+    Parameters
+    ----------
+    model
+        Model constants per unit mass.
+    controller
+        Any :class:`~magfin.control.protocol.Controller`.
+    scalar
+        False: ``fun`` takes states y = (x, v, z...) of shape (2 + n_states, ...) (m, m/s, the
+        controller's units) and returns an array of that shape (:func:`magfin.model.rhs`).
+        True: ``fun`` takes one state (1-D y) and returns a plain list, the integrator's inner
+        loop: the model's part is :func:`magfin.model.scalar_acceleration`, and the controller's
+        is its ``scalar_law()`` if it has one (plain floats throughout, no numpy), else its
+        ``output`` and ``state_derivative`` at that state.
+
+    Returns
+    -------
+    callable
+        ``fun(t, y)`` -> dy/dt (m/s, m s^-2, the internal states' rates).
+    """
+    if scalar:
+        accel = scalar_acceleration(model)
+        make_law: Callable[[], ScalarLaw] | None = getattr(controller, "scalar_law", None)
+        if make_law is not None:
+            law = make_law()
+
+            def plain(t: float, y: FloatArray) -> list[float]:
+                s = y.tolist()
+                x, v = s[0], s[1]
+                u, dz = law(t, x, v, s[2:])
+                return [v, accel(x, v) + u, *dz]
+            return plain
+
+        def one(t: float, y: FloatArray) -> list[float]:
+            x, v, z = float(y[0]), float(y[1]), y[2:]
+            u = float(controller.output(t, x, v, z))
+            return [v, accel(x, v) + u, *controller.state_derivative(t, x, v, z)]
+        return one
+
     def fun(t: float, y: FloatArray) -> FloatArray:
         x, v, z = y[0], y[1], y[2:]
         u = controller.output(t, x, v, z)
@@ -174,8 +212,8 @@ def run_control(model: Model, controller: Controller, reference: Reference, x0: 
     # states' own sizes
     atol = rtol * np.concatenate([[amplitude, amplitude * omega],
                                   internal_scales(controller, amplitude, omega)])
-    sol = integrate(closed_loop_rhs(model, controller), np.concatenate([[x0, v0], z0]), t_end,
-                    t_eval=te, rtol=rtol, atol=atol,
+    sol = integrate(closed_loop_rhs(model, controller, scalar=True),
+                    np.concatenate([[x0, v0], z0]), t_end, t_eval=te, rtol=rtol, atol=atol,
                     events=list(contact_events(model, contact_distance)))
     events = tuple(Event("contact", float(tt), float(yy[0]))
                    for tev, yev in zip(sol.t_events, sol.y_events, strict=True)

@@ -24,12 +24,14 @@ the start-up error for many periods (ki = 50 s^-3: 36 um instead of 4.9 um at Q 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from magfin.control.protocol import ScalarLaw
 from magfin.control.reference import Reference
 from magfin.errors import check_finite
 
@@ -100,6 +102,21 @@ class PID:
     def state_derivative(self, t: Any, x: Any, v: Any, z: FloatArray) -> FloatArray:
         """z' = e."""
         return np.asarray([self.reference.position(t) - x], dtype=float)
+
+    def scalar_law(self) -> ScalarLaw:
+        """:meth:`output` and :meth:`state_derivative` at one state, in plain floats (the closed
+        loop's inner loop, :func:`magfin.control.loop.closed_loop_rhs`)."""
+        kp, ki, kd = self.gains.kp, self.gains.ki, self.gains.kd
+        ref = self.reference
+        center, amplitude, omega, phase = ref.center, ref.amplitude, ref.omega, ref.phase
+        rate = -amplitude * omega
+        cos, sin = math.cos, math.sin
+
+        def law(t: float, x: float, v: float, z: list[float]) -> tuple[float, list[float]]:
+            s = omega * t + phase
+            e = center + amplitude * cos(s) - x
+            return kp * e + kd * (rate * sin(s) - v) + ki * z[0], [e]
+        return law
 
     def to_dict(self) -> dict[str, Any]:
         return {"controller": "pid", **self.gains.to_dict()}

@@ -5,16 +5,27 @@ integral, an oscillator's phase and frequency, ...), appended to (x, v) in the c
 state vector. It returns the control acceleration per unit mass (m s^-2); the force the coils
 must supply is the moving mass times it. :func:`magfin.control.loop.run_control` integrates any
 implementation with the model's one right-hand side (:func:`magfin.model.rhs`).
+
+A controller may also offer ``scalar_law()``, returning a :data:`ScalarLaw`: its output and state
+derivative at one state in plain floats, which the closed loop's inner loop then calls instead of
+the vectorised ``output`` and ``state_derivative`` (:func:`magfin.control.loop.closed_loop_rhs`);
+it must compute the same numbers.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
+
+#: ``law(t, x, v, z) -> (F_c, dz/dt)`` at one state: time t (s), x (m), v (m/s) and the internal
+#: states z (a list), returning the control acceleration (m s^-2) and the list of the internal
+#: states' rates, all plain floats (a controller's optional ``scalar_law()``).
+ScalarLaw = Callable[[float, float, float, list[float]], tuple[float, list[float]]]
 
 
 @runtime_checkable
