@@ -353,7 +353,8 @@ def _build_scalar_acceleration(model: Model) -> ScalarAcceleration:
         for p, c in pairs:
             d = x - p
             f -= c * copysign(abs(d) ** -alpha, d)
-        return f - gamma * v - drag * abs(v) * v
+        f -= gamma * v
+        return f - drag * abs(v) * v if drag else f  # a - 0.0 is a: the same bits, cheaper
     return power_law
 
 

@@ -113,7 +113,7 @@ class PID:
         cos, sin = math.cos, math.sin
 
         def law(t: float, x: float, v: float, z: list[float]) -> tuple[float, list[float]]:
-            s = omega * t + phase
+            s = omega * float(t) + phase  # the solver's t is a numpy scalar: slower arithmetic
             e = center + amplitude * cos(s) - x
             return kp * e + kd * (rate * sin(s) - v) + ki * z[0], [e]
         return law
