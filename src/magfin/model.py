@@ -17,7 +17,9 @@ current in the anti-parallel solenoid pair at the two magnets next to the fin
 magnet by ``b`` and raising the right one by ``b``, which is how it is implemented
 (:attr:`Model.effective_c`).
 
-Everything here is a pure, vectorised function of arrays and a frozen :class:`Model`.
+Everything here is a pure, vectorised function of arrays and a frozen :class:`Model`; for the
+integrators' inner loop, :func:`scalar_acceleration` and :func:`scalar_rhs` give the same
+right-hand side of one state as plain-float closures.
 """
 
 from __future__ import annotations
@@ -333,7 +335,7 @@ def scalar_acceleration(model: Model) -> ScalarAcceleration:
     accel: ScalarAcceleration | None = model.__dict__.get(_SCALAR_KEY)
     if accel is None:
         accel = _build_scalar_acceleration(model)
-        model.__dict__[_SCALAR_KEY] = accel  # frozen: set like the derived fields, not assigned
+        model.__dict__[_SCALAR_KEY] = accel  # a cache, not a field: kept out of eq and pickle
     return accel
 
 

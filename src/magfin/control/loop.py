@@ -117,7 +117,6 @@ class ControlRun:
         return d
 
 
-
 def closed_loop_rhs(model: Model, controller: Controller, *, scalar: bool = False) -> Any:
     """``fun(t, y)`` of the closed loop, the model's right-hand side driven by ``controller``.
 
