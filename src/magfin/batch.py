@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -137,6 +138,12 @@ def power_law_constants(model: Model) -> tuple[NDArray[np.float64], NDArray[np.f
             float(model.alpha))
 
 
+def chunks(n: int) -> int:
+    """Chunks the parallel kernel splits ``n`` trajectories into: four per numba thread (for
+    balance when runs end early), none smaller than one lock-step block."""
+    return max(1, min(-(-n // bk.BLOCK), 4 * numba.get_num_threads()))
+
+
 def grid_bytes(n_trajectories: int, n_times: int) -> int:
     """Bytes of the time-grid output: x and v, float64, per trajectory and time."""
     return 16 * n_trajectories * n_times
@@ -175,7 +182,8 @@ def _check_starts(model: Model, x0: NDArray[np.float64], v0: NDArray[np.float64]
 
 def step_parameters(model: Model, t_end: float, tolerance: float, contact_distance: float,
                     detect_escape: bool, max_steps: int,
-                    analysis: EquilibriumAnalysis | None = None) -> NDArray[np.float64]:
+                    analysis: EquilibriumAnalysis | None = None,
+                    orbit: bool = True) -> NDArray[np.float64]:
     """The scalar parameter vector of the kernels (layout ``batch_kernel.P_*``).
 
     The error is controlled absolutely: ``tolerance`` (m) on x and ``tolerance * sqrt(k)`` (m/s)
@@ -183,7 +191,8 @@ def step_parameters(model: Model, t_end: float, tolerance: float, contact_distan
     relative tolerance is 0. Steps are capped at a quarter of 2 pi/omega, omega the larger of
     sqrt(k) and the center's small-oscillation frequency sqrt(Det) (s^-1), so that even at loose
     tolerances no step holds more than one turning point or center crossing. ``analysis`` is
-    ``analyse(model)`` if the caller has it already.
+    ``analyse(model)`` if the caller has it already; ``orbit`` asks for the turning points and
+    center crossings to be located.
     """
     an = analyse(model) if analysis is None else analysis
     lo, hi = model.domain
@@ -200,6 +209,7 @@ def step_parameters(model: Model, t_end: float, tolerance: float, contact_distan
     p[bk.P_MAX_STEPS] = max_steps
     omega = max(np.sqrt(model.k), np.sqrt(max(an.center.det, 0.0)) if an.center else 0.0)
     p[bk.P_MAX_STEP] = 0.5 * np.pi / omega
+    p[bk.P_ORBIT] = 1.0 if orbit else 0.0
     return p
 
 
@@ -209,7 +219,8 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
                     detect_escape: bool = True, t_grid: ArrayLike | None = None,
                     memory_budget: float = DEFAULT_MEMORY_BUDGET, max_steps: int = 1_000_000,
                     backend: str = "auto", parallel: bool = True,
-                    analysis: EquilibriumAnalysis | None = None) -> BatchResult:
+                    analysis: EquilibriumAnalysis | None = None,
+                    orbit: bool = True) -> BatchResult:
     """Integrate the unforced model from many initial conditions, each with adaptive DOP853.
 
     Parameters
@@ -244,6 +255,11 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
         parallel (Dask tasks, process pools).
     analysis
         ``magfin.equilibria.analyse(model)`` (center and saddles), if the caller has it.
+    orbit
+        Locate each turning point and upward center crossing on the dense output, for
+        ``x_min``, ``x_max``, ``period``, ``crossings`` (and ``amplitude``, ``frequency``).
+        False skips them (those fields are NaN, ``crossings`` 0): about half the cost when only
+        the final states, contacts and escapes are wanted (``benchmarks/bench_sweep.py``).
 
     Returns
     -------
@@ -263,7 +279,7 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
     _check_starts(model, xa, va, contact_distance)
     grid = _check_grid(t_grid, t_end, xa.size, memory_budget)
     p = step_parameters(model, t_end, tolerance, contact_distance, detect_escape, max_steps,
-                        analysis)
+                        analysis, orbit)
     constants = power_law_constants(model)
     if backend == "numba" and constants is None:
         raise MagfinError("backend", backend,
@@ -277,10 +293,14 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
     if use == "numba":
         assert constants is not None
         cs, xs, _ = constants
-        run = bk.kernel_parallel if parallel else bk.kernel_serial
-        run(xa, va, p, cs, xs, grid, S, gx, gv)
+        if parallel:
+            bk.kernel_parallel(xa, va, p, cs, xs, grid, S, gx, gv, bk.chunk_bounds(n, chunks(n)))
+        else:
+            bk.kernel_serial(xa, va, p, cs, xs, grid, S, gx, gv, bk.chunk_bounds(n, 1))
     else:
         _run_numpy(model, xa, va, p, grid, S, gx, gv)
+    if not orbit:
+        S[:, [bk.S_XMIN, bk.S_XMAX]] = np.nan
     return _result(S, grid, gx, gv, use)
 
 

@@ -1,11 +1,17 @@
 """Compiled pieces of the batched DOP853 integrator (numba): one step's arithmetic, events, kernel.
 
-The scheme is Dormand and Prince's DOP853 exactly as :class:`scipy.integrate.DOP853` implements it
-(same tableau, taken from scipy; same error norm, step-size controller, initial-step rule and
-7th-order dense output), written for one scalar trajectory ``(x, v)`` so that numba can compile it
-and run one trajectory per thread (``prange``). Nothing per step is stored: each accepted step
-updates a summary row (see the ``S_*`` column indices) and, when asked, writes the dense output at
-the user's grid times that fall inside it.
+The scheme is Dormand and Prince's DOP853 as :class:`scipy.integrate.DOP853` implements it (same
+tableau, taken from scipy; same error norm, step-size controller, initial-step rule and
+7th-order dense output; the controller's power err^(-1/8) is taken as three square roots),
+written for scalar trajectories ``(x, v)``. Each trajectory has its own step; nothing per step
+is stored: each accepted step updates a summary row (see the ``S_*`` column indices) and, when
+asked, writes the dense output at the user's grid times that fall inside it.
+
+The compiled kernel gives each thread chunks of trajectories and advances a block of them
+(``BLOCK``) in lock-step, one attempt of all of them at a time, a finished trajectory's slot
+taken by the next of the chunk. For the paper's force law the attempt is the generated, SIMD
+loop of :mod:`magfin._dop853_block`; for any other exponent or number of magnets it is
+:func:`attempt_general`, the same arithmetic through the scalar functions below.
 
 The dense output costs three extra force evaluations, so the compiled kernel builds it only for
 steps that contain something to locate: a grid time, an upward crossing of the reference position
@@ -19,12 +25,13 @@ it finds none, decorating with ``cache=True`` raises, and they are compiled with
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numba
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from magfin._dop853_block import attempt_paper
+from magfin._jit import jit, magnet_term
 
 _A = np.ascontiguousarray(_dop.A)  # (16, 16): rows 13..15 are the dense-output stages
 _B = np.ascontiguousarray(_dop.B)  # (12,)
@@ -36,7 +43,7 @@ N_STAGES = 12
 N_EXT = 16
 
 # scipy's step-size controller constants (scipy.integrate._ivp.rk)
-_SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = 0.9, 0.2, 10.0, -1.0 / 8.0
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 
 # Columns of the per-trajectory summary row.
 S_T, S_X, S_V, S_STATUS = 0, 1, 2, 3
@@ -51,17 +58,11 @@ STATUS_FINISHED, STATUS_CONTACT, STATUS_FAILED = 0, 1, 2
 # Entries of the scalar parameter vector shared by both backends.
 P_K, P_GAMMA, P_ALPHA, P_LO, P_HI, P_ESC_LO, P_ESC_HI, P_XREF = 0, 1, 2, 3, 4, 5, 6, 7
 P_TEND, P_ATOL_X, P_ATOL_V, P_RTOL, P_MAX_STEPS, P_MAX_STEP = 8, 9, 10, 11, 12, 13
-N_PARAMS = 14
+P_ORBIT = 14  # 1: locate turning points and center crossings (extremes, period); 0: not
+N_PARAMS = 15
 
 
-def _jit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
-    """numba.njit with a cache when numba can find a writable cache directory."""
-    def wrap(fn: Callable[..., Any]) -> Any:
-        try:
-            return numba.njit(cache=True, **options)(fn)
-        except RuntimeError:  # numba: "cannot cache function ...: no locator available"
-            return numba.njit(cache=False, **options)(fn)
-    return wrap
+_jit = jit
 
 
 # accel and stage_state are inlined in numba's IR: called 12 times a step, as calls they pass
@@ -74,17 +75,7 @@ def accel(x: float, v: float, k: float, gamma: float, alpha: float, cs: np.ndarr
     """Acceleration (m s^-2): sum_i -c_i sign(d)|d|^-alpha - k x - gamma v, d = x - x_i."""
     a = -k * x - gamma * v
     for i in range(cs.size):
-        d = x - xs[i]
-        ad = abs(d)
-        if alpha == 4.0:
-            d2 = ad * ad
-            m = 1.0 / (d2 * d2)  # a product, not pow: the paper's exponent at a third the cost
-        else:
-            m = ad ** (-alpha)
-        if d > 0:
-            a -= cs[i] * m
-        elif d < 0:
-            a += cs[i] * m
+        a -= cs[i] * magnet_term(x - xs[i], alpha)
     return a
 
 
@@ -104,8 +95,10 @@ def stage_state(s: int, x: float, v: float, Kx: np.ndarray, Kv: np.ndarray,
     dx = 0.0
     dv = 0.0
     for j in range(s):
-        dx += _A[s, j] * Kx[j]
-        dv += _A[s, j] * Kv[j]
+        a = _A[s, j]
+        if a != 0.0:  # (zeros skipped, as in the lane kernel: the same sums)
+            dx += a * Kx[j]
+            dv += a * Kv[j]
     return x + dx * h, v + dv * h
 
 
@@ -116,8 +109,10 @@ def new_state(x: float, v: float, Kx: np.ndarray, Kv: np.ndarray,
     dx = 0.0
     dv = 0.0
     for j in range(N_STAGES):
-        dx += _B[j] * Kx[j]
-        dv += _B[j] * Kv[j]
+        b = _B[j]
+        if b != 0.0:
+            dx += b * Kx[j]
+            dv += b * Kv[j]
     return x + h * dx, v + h * dv
 
 
@@ -132,31 +127,34 @@ def error_norm(x: float, v: float, xn: float, vn: float, Kx: np.ndarray, Kv: np.
     e3x = 0.0
     e3v = 0.0
     for j in range(N_STAGES + 1):
-        e5x += _E5[j] * Kx[j]
-        e5v += _E5[j] * Kv[j]
-        e3x += _E3[j] * Kx[j]
-        e3v += _E3[j] * Kv[j]
+        if _E5[j] != 0.0:
+            e5x += _E5[j] * Kx[j]
+            e5v += _E5[j] * Kv[j]
+        if _E3[j] != 0.0:
+            e3x += _E3[j] * Kx[j]
+            e3v += _E3[j] * Kv[j]
     e5 = (e5x / sx) ** 2 + (e5v / sv) ** 2
     e3 = (e3x / sx) ** 2 + (e3v / sv) ** 2
-    if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 2.0)
+    den = math.sqrt((e5 + 0.01 * e3) * 2.0)
+    return 0.0 if den == 0.0 else abs(h) * e5 / den
 
 
-@_jit()
+@_jit(inline="always")
 def control(err: float, h_abs: float, rejected: bool) -> tuple[bool, float]:
     """(accept?, next |h|) from the error norm, scipy's rule (no growth right after a rejection).
 
-    A NaN error (a stage evaluated on a magnet) is a rejection.
+    scipy's factor 0.9 err^(-1/8), with the power as three square roots (a tenth of the cost of
+    ``pow``; the same to a few ulp). A NaN error (a stage evaluated on a magnet) is a rejection.
     """
     if err < 1.0:
-        factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err ** _EXPONENT)
+        factor = (_MAX_FACTOR if err == 0.0
+                  else min(_MAX_FACTOR, _SAFETY / math.sqrt(math.sqrt(math.sqrt(err)))))
         if rejected:
             factor = min(1.0, factor)
         return True, h_abs * factor
     if err != err:
         return False, h_abs * _MIN_FACTOR
-    return False, h_abs * max(_MIN_FACTOR, _SAFETY * err ** _EXPONENT)
+    return False, h_abs * max(_MIN_FACTOR, _SAFETY / math.sqrt(math.sqrt(math.sqrt(err))))
 
 
 @_jit()
@@ -202,8 +200,10 @@ def dense(Kx: np.ndarray, Kv: np.ndarray, h: float, x: float, v: float, xn: floa
         sx = 0.0
         sv = 0.0
         for j in range(N_EXT):
-            sx += _D[i, j] * Kx[j]
-            sv += _D[i, j] * Kv[j]
+            d = _D[i, j]
+            if d != 0.0:
+                sx += d * Kx[j]
+                sv += d * Kv[j]
         Fx[3 + i] = h * sx
         Fv[3 + i] = h * sv
 
@@ -222,51 +222,90 @@ def dense_eval(F: np.ndarray, y0: float, theta: float) -> float:
 
 
 @_jit()
+def dense_eval_slope(F: np.ndarray, y0: float, theta: float) -> tuple[float, float]:
+    """The dense output at ``theta`` and its derivative d/dtheta (the nested form, differentiated
+    alongside)."""
+    y = 0.0
+    dy = 0.0
+    for i in range(7):
+        y += F[6 - i]
+        if i % 2 == 0:
+            dy = dy * theta + y
+            y *= theta
+        else:
+            dy = dy * (1 - theta) - y
+            y *= 1 - theta
+    return y + y0, dy
+
+
+@_jit()
 def locate(F: np.ndarray, y0: float, level: float, a: float, b: float) -> float:
-    """theta in [a, b] where the dense output crosses ``level`` (sign change assumed; Illinois)."""
+    """theta in [a, b] where the dense output crosses ``level`` (sign change assumed).
+
+    Newton's method on the polynomial, started from the secant through the ends and kept inside
+    the shrinking bracket (bisecting whenever a Newton step would leave it); it stops when the
+    step or the bracket is below 1e-15 (of the step length) or the polynomial is exactly at the
+    level.
+    """
     ga = dense_eval(F, y0, a) - level
     gb = dense_eval(F, y0, b) - level
-    side = 0
+    if ga == 0.0:
+        return a
+    if gb == 0.0:
+        return b
+    c = (a * gb - b * ga) / (gb - ga)
+    if not a < c < b:
+        c = 0.5 * (a + b)
     for _ in range(100):
-        if b - a <= 1e-15:
-            break
-        c = (a * gb - b * ga) / (gb - ga) if gb != ga else 0.5 * (a + b)
-        if not a < c < b:
-            c = 0.5 * (a + b)
-        gc = dense_eval(F, y0, c) - level
+        y, dy = dense_eval_slope(F, y0, c)
+        gc = y - level
         if gc == 0.0:
             return c
         if (gc > 0) == (gb > 0):
             b, gb = c, gc
-            if side == 1:
-                ga *= 0.5
-            side = 1
         else:
             a, ga = c, gc
-            if side == -1:
-                gb *= 0.5
-            side = -1
-    return 0.5 * (a + b)
+        cn = c - gc / dy if dy != 0.0 else 0.5 * (a + b)
+        if not a < cn < b:
+            cn = 0.5 * (a + b)
+        if abs(cn - c) <= 1e-15 or b - a <= 1e-15:
+            return cn
+        c = cn
+    return c
 
 
-@_jit()
-def needs_dense(S: np.ndarray, t: float, h: float, x: float, v: float, xn: float, vn: float,
-                p: np.ndarray, grid: np.ndarray) -> bool:
-    """Whether this accepted step holds anything the dense output must locate."""
-    gi = int(S[S_GRID_INDEX])
+@_jit(inline="always")
+def needs_dense(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: float,
+                vn: float, p: np.ndarray, grid: np.ndarray) -> bool:
+    """Whether the accepted step (t, t + h] of summary row ``r`` holds anything the dense
+    output must locate."""
+    gi = int(S[r, S_GRID_INDEX])
     return ((gi < grid.size and grid[gi] <= t + h)
             or xn <= p[P_LO] or xn >= p[P_HI]
-            or (x < p[P_XREF] <= xn)
-            or (v * vn <= 0.0 and (v != 0.0 or vn != 0.0))
-            or (S[S_ESCAPE_T] != S[S_ESCAPE_T]
+            or (p[P_ORBIT] != 0.0 and ((x < p[P_XREF] <= xn)
+                                       or (v * vn <= 0.0 and (v != 0.0 or vn != 0.0))))
+            or (S[r, S_ESCAPE_T] != S[r, S_ESCAPE_T]
                 and p[P_ESC_LO] <= x <= p[P_ESC_HI] and not p[P_ESC_LO] <= xn <= p[P_ESC_HI]))
 
 
+@_jit(inline="always")
+def record_plain(S: np.ndarray, r: int, t: float, x: float, v: float) -> None:
+    """What every accepted step records: its end (t, x, v), the step count and the extremes
+    over step ends (the turning points between them are added by :func:`record`)."""
+    S[r, S_XMIN] = min(S[r, S_XMIN], x)
+    S[r, S_XMAX] = max(S[r, S_XMAX], x)
+    S[r, S_T] = t
+    S[r, S_X] = x
+    S[r, S_V] = v
+    S[r, S_STEPS] += 1
+
+
 @_jit()
-def record(S: np.ndarray, t: float, h: float, x: float, v: float, xn: float, vn: float,
-           Fx: np.ndarray, Fv: np.ndarray, have_dense: bool, p: np.ndarray, grid: np.ndarray,
-           gx: np.ndarray, gv: np.ndarray) -> bool:
-    """Update the summary row ``S`` with the accepted step (t, t + h]; True if it ends the run.
+def record(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: float,
+           vn: float, Fx: np.ndarray, Fv: np.ndarray, have_dense: bool, p: np.ndarray,
+           grid: np.ndarray, gx: np.ndarray, gv: np.ndarray) -> bool:
+    """Update summary row ``r`` of ``S`` (and grid rows ``r`` of ``gx, gv``) with the accepted
+    step (t, t + h]; True if it ends the run.
 
     A contact ends the run at the located touching time; everything else in the step is taken
     up to that time only.
@@ -277,142 +316,286 @@ def record(S: np.ndarray, t: float, h: float, x: float, v: float, xn: float, vn:
         theta_end = locate(Fx, x, level, 0.0, 1.0)
         xn = level
         vn = dense_eval(Fv, v, theta_end)
-        S[S_STATUS] = STATUS_CONTACT
-        S[S_CONTACT_T] = t + theta_end * h
-        S[S_CONTACT_X] = xn
+        S[r, S_STATUS] = STATUS_CONTACT
+        S[r, S_CONTACT_T] = t + theta_end * h
+        S[r, S_CONTACT_X] = xn
     t_end = t + theta_end * h
     if have_dense:
-        gi = int(S[S_GRID_INDEX])
+        gi = int(S[r, S_GRID_INDEX])
         while gi < grid.size and grid[gi] <= t_end:
             th = (grid[gi] - t) / h
-            gx[gi] = dense_eval(Fx, x, th)
-            gv[gi] = dense_eval(Fv, v, th)
+            gx[r, gi] = dense_eval(Fx, x, th)
+            gv[r, gi] = dense_eval(Fv, v, th)
             gi += 1
-        S[S_GRID_INDEX] = gi
-        if x < p[P_XREF] <= xn:
+        S[r, S_GRID_INDEX] = gi
+        orbit = p[P_ORBIT] != 0.0
+        if orbit and x < p[P_XREF] <= xn:
             tc = t + locate(Fx, x, p[P_XREF], 0.0, theta_end) * h
-            if S[S_CROSS_N] == 0:
-                S[S_CROSS_FIRST] = tc
-            S[S_CROSS_LAST] = tc
-            S[S_CROSS_N] += 1
-        if v * vn <= 0.0 and (v != 0.0 or vn != 0.0):
+            if S[r, S_CROSS_N] == 0:
+                S[r, S_CROSS_FIRST] = tc
+            S[r, S_CROSS_LAST] = tc
+            S[r, S_CROSS_N] += 1
+        if orbit and v * vn <= 0.0 and (v != 0.0 or vn != 0.0):
             xe = dense_eval(Fx, x, locate(Fv, v, 0.0, 0.0, theta_end))
-            S[S_XMIN] = min(S[S_XMIN], xe)
-            S[S_XMAX] = max(S[S_XMAX], xe)
+            S[r, S_XMIN] = min(S[r, S_XMIN], xe)
+            S[r, S_XMAX] = max(S[r, S_XMAX], xe)
         lo, hi = p[P_ESC_LO], p[P_ESC_HI]
-        if S[S_ESCAPE_T] != S[S_ESCAPE_T] and lo <= x <= hi and not lo <= xn <= hi:
-            S[S_ESCAPE_T] = t + locate(Fx, x, lo if xn < lo else hi, 0.0, theta_end) * h
-    S[S_XMIN] = min(S[S_XMIN], xn)
-    S[S_XMAX] = max(S[S_XMAX], xn)
-    S[S_T] = t_end
-    S[S_X] = xn
-    S[S_V] = vn
-    S[S_STEPS] += 1
-    return S[S_STATUS] == STATUS_CONTACT
+        if S[r, S_ESCAPE_T] != S[r, S_ESCAPE_T] and lo <= x <= hi and not lo <= xn <= hi:
+            S[r, S_ESCAPE_T] = t + locate(Fx, x, lo if xn < lo else hi, 0.0, theta_end) * h
+    record_plain(S, r, t_end, xn, vn)
+    return S[r, S_STATUS] == STATUS_CONTACT
 
 
 @_jit()
-def start_row(S: np.ndarray, x: float, v: float, grid: np.ndarray, gx: np.ndarray,
+def start_row(S: np.ndarray, r: int, x: float, v: float, grid: np.ndarray, gx: np.ndarray,
               gv: np.ndarray) -> None:
-    """Initialise a summary row at t = 0 (NaN for events that have not happened)."""
-    S[:] = 0.0
-    S[S_X] = x
-    S[S_V] = v
-    S[S_CONTACT_T] = np.nan
-    S[S_CONTACT_X] = np.nan
-    S[S_ESCAPE_T] = np.nan
-    S[S_CROSS_FIRST] = np.nan
-    S[S_CROSS_LAST] = np.nan
-    S[S_XMIN] = x
-    S[S_XMAX] = x
-    gx[:] = np.nan
-    gv[:] = np.nan
+    """Initialise summary row ``r`` at t = 0 (NaN for events that have not happened)."""
+    S[r, :] = 0.0
+    S[r, S_X] = x
+    S[r, S_V] = v
+    S[r, S_CONTACT_T] = np.nan
+    S[r, S_CONTACT_X] = np.nan
+    S[r, S_ESCAPE_T] = np.nan
+    S[r, S_CROSS_FIRST] = np.nan
+    S[r, S_CROSS_LAST] = np.nan
+    S[r, S_XMIN] = x
+    S[r, S_XMAX] = x
+    gx[r, :] = np.nan
+    gv[r, :] = np.nan
     gi = 0
     while gi < grid.size and grid[gi] <= 0.0:
-        gx[gi] = x
-        gv[gi] = v
+        gx[r, gi] = x
+        gv[r, gi] = v
         gi += 1
-    S[S_GRID_INDEX] = gi
+    S[r, S_GRID_INDEX] = gi
 
 
-def _run_one(S: np.ndarray, x: float, v: float, p: np.ndarray, cs: np.ndarray, xs: np.ndarray,
-             grid: np.ndarray, gx: np.ndarray, gv: np.ndarray, Kx: np.ndarray, Kv: np.ndarray,
-             Fx: np.ndarray, Fv: np.ndarray) -> None:
+#: Trajectories one thread advances in lock-step: the length of the attempt loop that the
+#: compiler vectorises (benchmarks/bench_sweep.py measures the choice).
+BLOCK = 128
+
+# Rows of a block's attempt input and output arrays (IN, OUT).
+IN_X, IN_V, IN_H, IN_FX, IN_FV = 0, 1, 2, 3, 4
+OUT_X, OUT_V, OUT_FV, OUT_ERR = 0, 1, 2, 3
+N_IN, N_OUT = 5, 4
+
+
+@_jit(inline="always")
+def stages(first: int, stop: int, x: float, v: float, h: float, Kx: np.ndarray, Kv: np.ndarray,
+           k: float, g: float, alpha: float, cs: np.ndarray, xs: np.ndarray) -> None:
+    """Stages ``first..stop-1`` (not 12, the new state's) of a step (x, v, h) into Kx, Kv,
+    given the ones before."""
+    for s in range(first, stop):
+        xq, vq = stage_state(s, x, v, Kx, Kv, h)
+        Kx[s] = vq
+        Kv[s] = accel(xq, vq, k, g, alpha, cs, xs)
+
+
+@_jit(error_model="numpy")
+def attempt_general(IN: np.ndarray, OUT: np.ndarray, n: int, k: float, g: float, alpha: float,
+                    cs: np.ndarray, xs: np.ndarray, atx: float, atv: float, rtol: float) -> None:
+    """One attempt of trajectories 0..n-1 of a block, any exponent and number of magnets.
+
+    The layout (rows ``IN_*``, ``OUT_*``) of :func:`magfin._dop853_block.attempt_paper`, which
+    gives the same bits for the paper's law, through the scalar step functions.
+    """
+    kx = np.empty(N_EXT)
+    kv = np.empty(N_EXT)
+    for j in range(n):
+        x, v, h = IN[IN_X, j], IN[IN_V, j], IN[IN_H, j]
+        kx[0] = IN[IN_FX, j]
+        kv[0] = IN[IN_FV, j]
+        stages(1, N_STAGES, x, v, h, kx, kv, k, g, alpha, cs, xs)
+        xn, vn = new_state(x, v, kx, kv, h)
+        kx[N_STAGES] = vn
+        kv[N_STAGES] = accel(xn, vn, k, g, alpha, cs, xs)
+        OUT[OUT_X, j] = xn
+        OUT[OUT_V, j] = vn
+        OUT[OUT_FV, j] = kv[N_STAGES]
+        OUT[OUT_ERR, j] = error_norm(x, v, xn, vn, kx, kv, h, atx, atv, rtol)
+
+
+@_jit(inline="always")
+def slot_start(j: int, x: float, v: float, p: np.ndarray, cs: np.ndarray, xs: np.ndarray,
+               grid: np.ndarray, SL: np.ndarray, GX: np.ndarray, GV: np.ndarray,
+               IN: np.ndarray, T: np.ndarray, TN: np.ndarray, E0: np.ndarray,
+               MS: np.ndarray, REJ: np.ndarray) -> None:
+    """Put a run starting at (x, v) in slot ``j``: summary row, f0, scipy's first step."""
     k, g, a = p[P_K], p[P_GAMMA], p[P_ALPHA]
     t_end, atx, atv, rtol = p[P_TEND], p[P_ATOL_X], p[P_ATOL_V], p[P_RTOL]
-    start_row(S, x, v, grid, gx, gv)
-    e0 = 0.5 * v * v + potential(x, k, a, cs, xs)
+    start_row(SL, j, x, v, grid, GX, GV)
+    E0[j] = 0.5 * v * v + potential(x, k, a, cs, xs)
     fx, fv = v, accel(x, v, k, g, a, cs, xs)
     h0 = initial_h0(x, v, fx, fv, t_end, atx, atv, rtol)
     f1v = accel(x + h0 * fx, v + h0 * fv, k, g, a, cs, xs)
     h_abs = initial_h(x, v, fx, fv, v + h0 * fv, f1v, h0, t_end, atx, atv, rtol,
                       p[P_MAX_STEP])
-    nfev = 2
-    t = 0.0
-    while t < t_end:
-        if S[S_STEPS] >= p[P_MAX_STEPS]:
-            S[S_STATUS] = STATUS_FAILED
-            break
-        rejected = False
-        accepted = False
-        min_step = 10 * abs(np.nextafter(t, np.inf) - t)
-        h_abs = min(max(h_abs, min_step), p[P_MAX_STEP])
-        while not accepted:
-            if h_abs < min_step:
-                break
-            t_new = min(t + h_abs, t_end)
-            h = t_new - t
-            Kx[0] = fx
-            Kv[0] = fv
-            for s in range(1, N_STAGES):
-                xs_, vs_ = stage_state(s, x, v, Kx, Kv, h)
-                Kx[s] = vs_
-                Kv[s] = accel(xs_, vs_, k, g, a, cs, xs)
-            xn, vn = new_state(x, v, Kx, Kv, h)
-            Kx[N_STAGES] = vn
-            Kv[N_STAGES] = accel(xn, vn, k, g, a, cs, xs)
-            nfev += N_STAGES
-            err = error_norm(x, v, xn, vn, Kx, Kv, h, atx, atv, rtol)
-            accepted, h_abs = control(err, abs(h), rejected)
+    SL[j, S_NFEV] = 2
+    ms = 10 * abs(np.nextafter(0.0, np.inf))
+    MS[j] = ms
+    T[j] = 0.0
+    TN[j] = min(min(max(h_abs, ms), p[P_MAX_STEP]), t_end)
+    IN[IN_X, j] = x
+    IN[IN_V, j] = v
+    IN[IN_H, j] = TN[j]
+    IN[IN_FX, j] = fx
+    IN[IN_FV, j] = fv
+    REJ[j] = False
+
+
+def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.ndarray,
+               cs_in: np.ndarray, xs_in: np.ndarray, grid_in: np.ndarray, S: np.ndarray,
+               gx: np.ndarray, gv: np.ndarray) -> None:
+    """Trajectories ``first:last``, a block of them at a time in lock-step.
+
+    Each pass makes one attempt of every slot's trajectory (each with its own step), then
+    accepts or rejects each, records the accepted steps and starts the next trajectory of the
+    chunk in the slot of one that ended; once the chunk is used up, the slots still running are
+    packed to the front, so that the attempt runs over them only. Everything the loop touches is
+    the thread's own (the constants are copied in, summaries and grid rows kept per slot and
+    copied out when a run ends): arrays shared between threads would have their reference counts
+    updated by every thread at every step.
+    """
+    p = p_in.copy()
+    cs = cs_in.copy()
+    xs = xs_in.copy()
+    grid = grid_in.copy()
+    k, g, a = p[P_K], p[P_GAMMA], p[P_ALPHA]
+    t_end, atx, atv, rtol = p[P_TEND], p[P_ATOL_X], p[P_ATOL_V], p[P_RTOL]
+    max_step, max_steps = p[P_MAX_STEP], p[P_MAX_STEPS]
+    paper = a == 4.0 and cs.size == 2
+    nb = min(BLOCK, last - first)
+    SL = np.empty((nb, N_SUMMARY))
+    GX = np.empty((nb, grid.size))
+    GV = np.empty((nb, grid.size))
+    IN = np.empty((N_IN, nb))
+    OUT = np.empty((N_OUT, nb))
+    T, TN, E0, MS = np.empty(nb), np.empty(nb), np.empty(nb), np.empty(nb)
+    REJ = np.zeros(nb, dtype=np.bool_)
+    IDX = np.empty(nb, dtype=np.int64)
+    kx1, kv1 = np.empty(N_EXT), np.empty(N_EXT)
+    Fx, Fv = np.empty(7), np.empty(7)
+    nxt = first
+    for j in range(nb):
+        slot_start(j, x0[nxt], v0[nxt], p, cs, xs, grid, SL, GX, GV, IN, T, TN, E0, MS, REJ)
+        IDX[j] = nxt
+        nxt += 1
+    active = nb
+    while active > 0:
+        if paper:
+            attempt_paper(IN, OUT, active, k, g, cs[0], xs[0], cs[1], xs[1], atx, atv, rtol)
+        else:
+            attempt_general(IN, OUT, active, k, g, a, cs, xs, atx, atv, rtol)
+        ended_runs = 0
+        for j in range(active):
+            t, x, v, h = T[j], IN[IN_X, j], IN[IN_V, j], IN[IN_H, j]
+            SL[j, S_NFEV] += N_STAGES
+            accepted, h_next = control(OUT[OUT_ERR, j], abs(h), REJ[j])
+            ended = False
             if not accepted:
-                rejected = True
-                S[S_REJECTED] += 1
-        if not accepted:
-            S[S_STATUS] = STATUS_FAILED
-            break
-        have = needs_dense(S, t, h, x, v, xn, vn, p, grid)
-        if have:
-            for s in range(N_STAGES + 1, N_EXT):
-                xs_, vs_ = stage_state(s, x, v, Kx, Kv, h)
-                Kx[s] = vs_
-                Kv[s] = accel(xs_, vs_, k, g, a, cs, xs)
-            nfev += N_EXT - N_STAGES - 1
-            dense(Kx, Kv, h, x, v, xn, vn, Fx, Fv)
-        if record(S, t, h, x, v, xn, vn, Fx, Fv, have, p, grid, gx, gv):
-            break
-        t, x, v = t_new, xn, vn
-        fx, fv = Kx[N_STAGES], Kv[N_STAGES]
-    S[S_NFEV] = nfev
-    S[S_ENERGY_DRIFT] = 0.5 * S[S_V] ** 2 + potential(S[S_X], k, a, cs, xs) - e0
+                REJ[j] = True
+                SL[j, S_REJECTED] += 1
+                if h_next < MS[j]:  # the step size underflowed
+                    SL[j, S_STATUS] = STATUS_FAILED
+                    ended = True
+                else:
+                    TN[j] = min(t + h_next, t_end)
+                    IN[IN_H, j] = TN[j] - t
+            else:
+                xn, vn = OUT[OUT_X, j], OUT[OUT_V, j]
+                need = needs_dense(SL, j, t, h, x, v, xn, vn, p, grid)
+                if need:  # the step's stages again (the same bits), and the dense output's three
+                    kx1[0] = IN[IN_FX, j]
+                    kv1[0] = IN[IN_FV, j]
+                    stages(1, N_STAGES, x, v, h, kx1, kv1, k, g, a, cs, xs)
+                    kx1[N_STAGES] = vn
+                    kv1[N_STAGES] = OUT[OUT_FV, j]
+                    stages(N_STAGES + 1, N_EXT, x, v, h, kx1, kv1, k, g, a, cs, xs)
+                    SL[j, S_NFEV] += N_EXT - N_STAGES - 1
+                    dense(kx1, kv1, h, x, v, xn, vn, Fx, Fv)
+                    ended = record(SL, j, t, h, x, v, xn, vn, Fx, Fv, True, p, grid, GX, GV)
+                else:
+                    record_plain(SL, j, t + h, xn, vn)
+                if not ended:
+                    tn = TN[j]
+                    T[j] = tn
+                    IN[IN_X, j] = xn
+                    IN[IN_V, j] = vn
+                    IN[IN_FX, j] = vn
+                    IN[IN_FV, j] = OUT[OUT_FV, j]
+                    REJ[j] = False
+                    if tn >= t_end:
+                        ended = True
+                    elif SL[j, S_STEPS] >= max_steps:
+                        SL[j, S_STATUS] = STATUS_FAILED
+                        ended = True
+                    else:
+                        ms = 10 * abs(np.nextafter(tn, np.inf) - tn)
+                        MS[j] = ms
+                        TN[j] = min(tn + min(max(h_next, ms), max_step), t_end)
+                        IN[IN_H, j] = TN[j] - tn
+            if not ended:
+                continue
+            SL[j, S_ENERGY_DRIFT] = (0.5 * SL[j, S_V] ** 2 + potential(SL[j, S_X], k, a, cs, xs)
+                                     - E0[j])
+            i = IDX[j]
+            S[i, :] = SL[j, :]
+            gx[i, :] = GX[j, :]
+            gv[i, :] = GV[j, :]
+            if nxt < last:
+                slot_start(j, x0[nxt], v0[nxt], p, cs, xs, grid, SL, GX, GV, IN, T, TN, E0, MS,
+                           REJ)
+                IDX[j] = nxt
+                nxt += 1
+            else:
+                IDX[j] = -1
+                ended_runs += 1
+        if ended_runs > 0:  # pack the running slots to the front
+            w = 0
+            for j in range(active):
+                if IDX[j] < 0:
+                    continue
+                if w != j:
+                    IN[:, w] = IN[:, j]
+                    T[w], TN[w], E0[w], MS[w] = T[j], TN[j], E0[j], MS[j]
+                    REJ[w], IDX[w] = REJ[j], IDX[j]
+                    SL[w, :] = SL[j, :]
+                    GX[w, :] = GX[j, :]
+                    GV[w, :] = GV[j, :]
+                w += 1
+            active = w
 
 
-_run_one_jit = _jit()(_run_one)
+_run_chunk_jit = _jit()(_run_chunk)
 
 
-def _kernel(x0: np.ndarray, v0: np.ndarray, p: np.ndarray, cs: np.ndarray, xs: np.ndarray,
-            grid: np.ndarray, S: np.ndarray, gx: np.ndarray, gv: np.ndarray) -> None:
-    for i in numba.prange(x0.size):
-        Kx = np.empty(N_EXT)
-        Kv = np.empty(N_EXT)
-        Fx = np.empty(7)
-        Fv = np.empty(7)
-        _run_one_jit(S[i], x0[i], v0[i], p, cs, xs, grid, gx[i], gv[i], Kx, Kv, Fx, Fv)
+def chunk_bounds(n: int, chunks: int) -> np.ndarray:
+    """Boundaries (chunks + 1,) splitting n trajectories into ``chunks`` near-equal chunks."""
+    return (np.arange(chunks + 1) * n) // chunks
 
 
-#: One trajectory per thread; and the same code serially (for callers that are themselves run
-#: in parallel, e.g. Dask tasks, where nested numba parallelism is not supported).
-kernel_parallel = _jit(parallel=True)(_kernel)
-kernel_serial = _jit(nogil=True)(_kernel)
+def _kernel_parallel(x0: np.ndarray, v0: np.ndarray, p: np.ndarray, cs: np.ndarray,
+                     xs: np.ndarray, grid: np.ndarray, S: np.ndarray, gx: np.ndarray,
+                     gv: np.ndarray, bounds: np.ndarray) -> None:
+    for c in numba.prange(bounds.size - 1):
+        if bounds[c + 1] > bounds[c]:
+            _run_chunk_jit(bounds[c], bounds[c + 1], x0, v0, p, cs, xs, grid, S, gx, gv)
+
+
+def _kernel_serial(x0: np.ndarray, v0: np.ndarray, p: np.ndarray, cs: np.ndarray,
+                   xs: np.ndarray, grid: np.ndarray, S: np.ndarray, gx: np.ndarray,
+                   gv: np.ndarray, bounds: np.ndarray) -> None:
+    for c in range(bounds.size - 1):
+        if bounds[c + 1] > bounds[c]:
+            _run_chunk_jit(bounds[c], bounds[c + 1], x0, v0, p, cs, xs, grid, S, gx, gv)
+
+
+#: Chunks over all numba threads; and the same chunks in the calling thread (for callers that
+#: are themselves run in parallel, e.g. Dask tasks, where nested numba parallelism is not
+#: supported). Two functions, not one compiled twice: numba's cache keys a function by its name
+#: and signature, not by ``parallel``, and would hand one version's machine code to the other.
+kernel_parallel = _jit(parallel=True)(_kernel_parallel)
+kernel_serial = _jit(nogil=True)(_kernel_serial)
 
 
 @_jit()
@@ -447,7 +630,7 @@ def finish_attempts(idx: np.ndarray, S: np.ndarray, T: np.ndarray, X: np.ndarray
             continue
         REJ[i] = False
         dense(kx, kv, h, x, v, xn, vn, Fx, Fv)
-        stop = record(S[i], T[i], h, x, v, xn, vn, Fx, Fv, True, p, grid, gx[i], gv[i])
+        stop = record(S, i, T[i], h, x, v, xn, vn, Fx, Fv, True, p, grid, gx, gv)
         T[i] = T[i] + h
         X[i], V[i] = xn, vn
         FX[i], FV[i] = kx[N_STAGES], kv[N_STAGES]
@@ -463,7 +646,7 @@ def start_all(S: np.ndarray, X: np.ndarray, V: np.ndarray, FV: np.ndarray, p: np
               grid: np.ndarray, gx: np.ndarray, gv: np.ndarray, H0: np.ndarray) -> None:
     """numpy backend: summary rows at t = 0 and the trial steps h0, given f0 = (V, FV)."""
     for i in range(X.size):
-        start_row(S[i], X[i], V[i], grid, gx[i], gv[i])
+        start_row(S, i, X[i], V[i], grid, gx, gv)
         H0[i] = initial_h0(X[i], V[i], V[i], FV[i], p[P_TEND], p[P_ATOL_X], p[P_ATOL_V],
                            p[P_RTOL])
         S[i, S_NFEV] = 2
