@@ -163,7 +163,7 @@ def sweep(target: Design | Model | Sequence[Model], initial_position: ArrayLike 
           parameters: Mapping[str, ArrayLike] | None = None,
           quantities: Sequence[str] = ("final_state",), settings: PointSettings | None = None,
           tolerance: float = 1e-9, contact_distance: float | None = None,
-          detect_escape: bool = True, t_grid: ArrayLike | None = None,
+          detect_escape: bool = True, t_grid: ArrayLike | None = None, orbit: bool = True,
           chunk_size: int = 20_000, memory_budget: float = DEFAULT_MEMORY_BUDGET,
           client: Any = None, progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
     """Per-design quantities and trajectories over a grid of designs and initial conditions.
@@ -188,8 +188,10 @@ def sweep(target: Design | Model | Sequence[Model], initial_position: ArrayLike 
         ``control``, ``turns`` (:data:`magfin.sweep_points.POINT_VARIABLES`).
     settings
         Amplitudes and control settings of the per-design groups (default PointSettings()).
-    tolerance, detect_escape, t_grid
-        As in :func:`magfin.batch.integrate_batch` (m, -, s).
+    tolerance, detect_escape, t_grid, orbit
+        As in :func:`magfin.batch.integrate_batch` (m, -, s, -): ``orbit=False`` leaves
+        ``x_min``, ``x_max``, ``period``, ``frequency``, ``amplitude`` NaN for about half the
+        cost of the final states.
     contact_distance
         Contact distance (m); None: each design's own (``Design.contact``), or
         :data:`magfin.simulate.DEFAULT_CONTACT` for models.
@@ -258,7 +260,7 @@ def sweep(target: Design | Model | Sequence[Model], initial_position: ArrayLike 
                           f"{memory_budget / 1e6:.1f} MB: fewer times or trajectories, or a "
                           "larger memory_budget")
     options = {"tolerance": tolerance, "detect_escape": detect_escape, "t_grid": grid,
-               "memory_budget": memory_budget}
+               "memory_budget": memory_budget, "orbit": bool(orbit)}
     workers = _workers(client)
     if workers > 1 and n_ic:
         # about four tasks per worker, so that unequal tasks still end close together
@@ -355,6 +357,7 @@ def _dataset(results: list[BatchResult], models: list[Model], base: Model,
     attrs = {"t_end": t_end, "tolerance": options["tolerance"],
              "contact_distance": contacts[0] if len(set(contacts)) == 1 else json.dumps(contacts),
              "status_codes": "0 finished, 1 contact, 2 failed",
+             "orbit": int(options["orbit"]),
              "backend": results[0].backend if results else "",
              "model": json.dumps(base.to_dict())}
     if "param" in pcoords:
@@ -467,7 +470,7 @@ def sweep_command(target: Design | Model, vary: Sequence[str], *,
                   settings: PointSettings | None = None, t_end: float = 10.0,
                   tolerance: float = 1e-9, out: str | None = None, client: Any = None,
                   contact_distance: float | None = None, chunk_size: int = 20_000,
-                  progress: Callable[[int, int], None] | None = None
+                  progress: Callable[[int, int], None] | None = None, orbit: bool = True
                   ) -> tuple[xr.Dataset, dict[str, Any]]:
     """The ``magfin sweep`` action: ``--vary`` specs -> Dataset (written to ``out``) and a summary.
 
@@ -484,7 +487,7 @@ def sweep_command(target: Design | Model, vary: Sequence[str], *,
     ds = sweep(target, ic["initial_position"], v0, t_end, parameters=grids,
                quantities=quantities, settings=settings, tolerance=tolerance,
                chunk_size=chunk_size, client=client, progress=progress,
-               contact_distance=contact_distance)
+               contact_distance=contact_distance, orbit=orbit)
     written = None if out is None else str(write_dataset(ds, out))
     summary: dict[str, Any] = {"dims": {k: int(v) for k, v in ds.sizes.items()},
                                "quantities": ds.attrs["quantities"].split(","),

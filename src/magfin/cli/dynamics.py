@@ -204,6 +204,10 @@ def _sweep_budget(design: Design, vary: tuple[str, ...], t_end: float) -> None:
               show_default=True, help="Duration of each trajectory (s).")
 @click.option("--tolerance", type=Number(min=0, min_open=True, unit="m"), default=1e-9,
               show_default=True, help="Per-step error on x (m).")
+@click.option("--orbit/--no-orbit", default=True, show_default=True,
+              help="Locate each trajectory's turning points and center crossings (x_min, x_max, "
+                   "amplitude, period, frequency); --no-orbit leaves them NaN and runs final "
+                   "states, contacts and escapes in about half the time.")
 @click.option("--out", "out", type=click.Path(dir_okay=True, path_type=Path), default=None,
               help="Write the labelled results: .nc (netCDF) or .zarr.")
 @click.option("--scheduler", default="processes", show_default=True,
@@ -214,7 +218,7 @@ def _sweep_budget(design: Design, vary: tuple[str, ...], t_end: float) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
 def sweep_cmd(design: Design, vary: tuple[str, ...], quantities: str, amplitudes: str,
               control_amplitude: float, t_end: float, tolerance: float, out: Path | None,
-              scheduler: str, chunk_size: int, as_json: bool) -> None:
+              orbit: bool, scheduler: str, chunk_size: int, as_json: bool) -> None:
     """Many designs and trajectories at once: final states, equilibria, frequencies, control."""
     from magfin.sweep import scheduler_client, sweep_command
     from magfin.sweep_points import PointSettings
@@ -230,7 +234,7 @@ def sweep_cmd(design: Design, vary: tuple[str, ...], quantities: str, amplitudes
         _, summary = sweep_command(design, list(vary), quantities=qs, settings=settings,
                                    t_end=t_end, tolerance=tolerance,
                                    out=None if out is None else str(out), client=client,
-                                   chunk_size=chunk_size, progress=progress)
+                                   chunk_size=chunk_size, progress=progress, orbit=orbit)
     if as_json:
         emit_json(summary)
         return
