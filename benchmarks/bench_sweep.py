@@ -2,11 +2,14 @@
 
 10,000 trajectories x 10 s of the paper's undamped design (starts x0 in [-3.2, 3.2] mm, v0 = 0,
 as bench_batch.py), every method at the same accuracy: its largest |x(10 s)| error against
-DOP853 at rtol 1e-12 on 100 evenly spaced starts must be <= 6e-9 m. Each method's setting (the
-kernel's tolerance, scipy's tolerance, simulate_batch's step) is the loosest that reaches that
-on the 100 starts. The scipy loop (plain-Python right-hand side, the fastest a loop gets) is
-timed on those 100 starts and extrapolated x100 to 10,000; the kernel and simulate_batch run all
-10,000. numba's compile time is measured cold (a fresh NUMBA_CACHE_DIR) and reported apart.
+DOP853 at rtol 1e-12 on 100 evenly spaced starts must be <= 1e-8 m (issue 15's figure). Each
+method's setting (the kernel's tolerance, scipy's tolerance, simulate_batch's step) is the
+loosest that reaches that on the 100 starts. The kernel is timed twice: for the final states,
+contacts and escapes only (``orbit=False``, the job the scipy loop does) and with its orbit
+summaries (turning points and center crossings located on the dense output, the default).
+The scipy loop (plain-Python right-hand side, the fastest a loop gets) is timed on those 100
+starts and extrapolated x100 to 10,000; the kernel and simulate_batch run all 10,000. numba's
+compile time is measured cold (a fresh NUMBA_CACHE_DIR) and reported apart.
 Then 100,000 endpoints through magfin.sweep.sweep, with the peak of traced allocations, and the
 same sweep on the process pool (--scheduler processes).
 
@@ -44,7 +47,9 @@ from magfin.model import Model, force
 from magfin.simulate import simulate, simulate_batch
 from magfin.sweep import process_pool, sweep
 
-N, T, TARGET, N_SUB = 10_000, 10.0, 6e-9, 100
+N, T, TARGET, N_SUB = 10_000, 10.0, 1e-8, 100
+TOLERANCES = (1e-9, 6e-10, 3e-10, 2e-10, 1e-10, 6e-11, 3e-11, 2e-11, 1e-11, 6e-12, 3e-12, 2e-12,
+              1e-12, 6e-13, 3e-13, 2e-13, 1e-13)
 
 
 def plain_rhs(k: float, cs: tuple[float, ...], xs: tuple[float, ...]):  # type: ignore[no-untyped-def]
@@ -177,19 +182,27 @@ def main() -> None:
     def kernel_error(tol: float) -> float:
         return float(np.max(np.abs(integrate_batch(model, x0[sub], 0.0, T, tolerance=tol)
                                    .x_final - ref)))
-    tol = next(t for t in (1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 6e-13, 3e-13, 1e-13)
-               if kernel_error(t) <= TARGET)
-    runs = [timed(integrate_batch, model, x0, 0.0, T, tolerance=tol) for _ in range(3)]
-    t_kernel = min(run[0] for run in runs)
-    r = runs[0][2]
-    print(f"kernel (numba, {numba.get_num_threads()} threads): tolerance {tol:.0e} m -> max "
-          f"error {kernel_error(tol):.2e} m ({kernel_error(tol) / tol:.0f} x tolerance); "
-          f"wall {t_kernel:.3f} s (best of 3: {', '.join(f'{run[0]:.3f}' for run in runs)}); "
-          f"{r.steps.mean():.0f} steps, {r.rejected.mean():.0f} rejected, "
-          f"{r.nfev.mean():.0f} force evaluations per trajectory; contacts "
-          f"{int((r.status == 1).sum())}")
-    w1, c1, _ = best_of(3, integrate_batch, model, x0, 0.0, T, tolerance=tol, parallel=False)
-    print(f"kernel, one thread: wall {w1:.3f} s, thread CPU {c1:.3f} s (best of 3)")
+    tol = next(t for t in TOLERANCES if kernel_error(t) <= TARGET)
+    kernel: dict[bool, tuple[float, float]] = {}
+    for orbit in (False, True):
+        runs = [timed(integrate_batch, model, x0, 0.0, T, tolerance=tol, orbit=orbit)
+                for _ in range(3)]
+        t_par = min(run[0] for run in runs)
+        r = runs[0][2]
+        w1, c1, _ = best_of(3, integrate_batch, model, x0, 0.0, T, tolerance=tol,
+                            parallel=False, orbit=orbit)
+        kernel[orbit] = (t_par, c1)
+        what = ("with the orbit summaries (extremes, period: orbit=True, the default)" if orbit
+                else "final states, contacts, escapes only (orbit=False, scipy's job below)")
+        print(f"kernel, {what}:\n  tolerance {tol:.0e} m -> max error "
+              f"{kernel_error(tol):.2e} m; "
+              f"{numba.get_num_threads()} threads: wall {t_par:.3f} s (best of 3: "
+              f"{', '.join(f'{run[0]:.3f}' for run in runs)}); one thread: wall {w1:.3f} s, "
+              f"thread CPU {c1:.3f} s (best of 3); {r.steps.mean():.0f} steps, "
+              f"{r.rejected.mean():.0f} rejected, {r.nfev.mean():.0f} force evaluations per "
+              f"trajectory; contacts {int((r.status == 1).sum())}")
+    t_kernel, c1 = kernel[False]
+    r = integrate_batch(model, x0, 0.0, T, tolerance=tol)
     wn, cn, rn = timed(integrate_batch, model, x0[::10], 0.0, T, tolerance=tol, backend="numpy")
     print(f"numpy backend (the fallback for other force laws), {x0[::10].size} starts: wall "
           f"{wn:.2f} s, CPU {cn:.2f} s; max |x| difference from the kernel "
@@ -211,8 +224,10 @@ def main() -> None:
     print(f"scipy DOP853 loop (plain-Python rhs, atol {stol:.0e} m, {stol * w:.1e} m/s): "
           f"wall {wall:.2f} s, CPU {cpu:.2f} s for {N_SUB} -> x{scale:.0f} extrapolated: "
           f"{wall * scale:.1f} s for {N}; max error {err:.2e} m")
-    print(f"  kernel speed-up vs scipy loop: {wall * scale / t_kernel:.0f}x wall (all threads), "
-          f"{cpu * scale / c1:.0f}x CPU (one thread each)")
+    for orbit in (False, True):
+        tp, tc = kernel[orbit]
+        print(f"  kernel (orbit={orbit}) speed-up vs scipy loop: {wall * scale / tp:.0f}x wall "
+              f"(all threads), {cpu * scale / tc:.0f}x CPU (one thread each)")
 
     def magfin_rhs(t: float, y: np.ndarray) -> list[float]:
         return [y[1], float(force(model, y[0]))]
@@ -245,14 +260,21 @@ def main() -> None:
     print(f"sweep of {n_big} endpoints x {T} s: {t_big:.2f} s, peak traced allocations "
           f"{peak / 1e6:.1f} MB, Dataset {ds.nbytes / 1e6:.1f} MB")
     t0 = time.perf_counter()
+    sweep(model, np.linspace(-3.2e-3, 3.2e-3, n_big), 0.0, T, tolerance=tol, orbit=False)
+    print(f"  the same with orbit=False: {time.perf_counter() - t0:.2f} s")
+    t0 = time.perf_counter()
     with process_pool() as pool:
+        sweep(model, np.linspace(-1e-3, 1e-3, 2 * (os.cpu_count() or 1)), 0.0, 0.01,
+              tolerance=tol, client=pool, chunk_size=1)
         t_start = time.perf_counter() - t0
+        t0 = time.perf_counter()
         ds_p = sweep(model, np.linspace(-3.2e-3, 3.2e-3, n_big), 0.0, T, tolerance=tol,
                      client=pool)
-    t_pool = time.perf_counter() - t0
+        t_pool = time.perf_counter() - t0
     same = bool(np.array_equal(ds_p["x_final"].values, ds["x_final"].values))
-    print(f"the same sweep on the process pool ({os.cpu_count()} workers, spawned): {t_pool:.2f} s "
-          f"including the pool's start ({t_start:.2f} s to create it); identical x_final: {same}")
+    print(f"the same sweep on the process pool ({os.cpu_count()} workers, spawned): "
+          f"{t_pool:.2f} s, after {t_start:.2f} s to start the workers (imports, the kernel "
+          f"from numba's cache); identical x_final: {same}")
     print()
     scalar_fast_path(paper_design(0.1).model(), design.mass, design.contact)
 

@@ -13,8 +13,10 @@ Two backends give the same numbers (the same step functions; only the force diff
 rounding):
 
 ``"numba"``
-    The model's power law compiled in, one trajectory per thread. Used whenever the model is a
-    power-law model (every :class:`magfin.model.Model` today).
+    The model's power law compiled in: chunks of trajectories over the numba threads, each
+    thread advancing a block of them in lock-step (each with its own step), the paper's law
+    (two magnets, exponent 4) through a generated SIMD loop (:mod:`magfin.batch_kernel`). Used
+    whenever the model is a power-law model (every :class:`magfin.model.Model` today).
 ``"numpy"``
     All trajectories advanced together, each with its own step, the stages evaluated with
     :func:`magfin.model.force` on arrays: the fallback for models whose force laws are not
@@ -69,7 +71,9 @@ class BatchResult:
     crossings
         Number of those upward crossings.
     steps, rejected, nfev
-        Accepted steps, rejected steps and force evaluations.
+        Accepted steps, rejected steps and the scheme's force evaluations: 12 per attempt and
+        3 more per step that builds the dense output (the compiled kernel also recomputes
+        such a step's 11 inner stages, which is not counted).
     grid_t
         Output times (s), shape (m,), empty unless asked for.
     grid_x, grid_v
@@ -274,8 +278,10 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
     if backend not in _BACKENDS:
         raise MagfinError("backend", backend, f"one of {', '.join(_BACKENDS)}")
     xa, va = np.broadcast_arrays(np.asarray(x0, dtype=float), np.asarray(v0, dtype=float))
-    xa = np.ascontiguousarray(xa.ravel())
-    va = np.ascontiguousarray(va.ravel())
+    # copies: a broadcast view (a scalar against a list) is flagged to warn when written, and
+    # numba would warn on reading the flag
+    xa = np.array(xa.ravel(), dtype=float)
+    va = np.array(va.ravel(), dtype=float)
     _check_starts(model, xa, va, contact_distance)
     grid = _check_grid(t_grid, t_end, xa.size, memory_budget)
     p = step_parameters(model, t_end, tolerance, contact_distance, detect_escape, max_steps,
