@@ -16,7 +16,7 @@ import pytest
 
 from conftest import run_cli
 from magfin import batch_kernel as bk
-from magfin._dop853_block import attempt_paper
+from magfin._dop853_block import attempt_paper, dense_paper
 from magfin.batch import integrate_batch
 from magfin.model import Model
 
@@ -59,6 +59,12 @@ def test_generated_attempt_gives_the_scalar_functions_bits(model: Model) -> None
     bk.attempt_general(IN, slow, n, m.k, m.gamma, 4.0, cs, xs, atx, atv, 0.0)
     np.testing.assert_array_equal(fast, slow)
     assert np.all(np.isfinite(fast))
+    # and the dense output's sums of the same steps (all sixteen stages recomputed)
+    fd, sd = np.empty((8, n)), np.empty((8, n))
+    dense_paper(IN, fd, n, m.k, m.gamma, cs[0], xs[0], cs[1], xs[1])
+    bk.dense_general(IN, sd, n, m.k, m.gamma, 4.0, cs, xs)
+    np.testing.assert_array_equal(fd, sd)
+    assert np.all(np.isfinite(fd))
 
 
 def test_lock_step_blocks_change_no_trajectory(model: Model) -> None:

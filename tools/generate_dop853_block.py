@@ -23,6 +23,7 @@ import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as dop
 
 N_STAGES = 12
+N_EXT = 16
 OUT = Path(__file__).resolve().parents[1] / "src" / "magfin" / "_dop853_block.py"
 
 
@@ -62,7 +63,7 @@ def generate() -> str:
     w("    IN rows: x (m), v (m/s), h (s), f0 = (v, a) (m/s, m/s^2). OUT rows: the 8th-order x,")
     w("    v, the acceleration there, the error norm (in tolerances). The stages are not kept:")
     w("    written out, their 26 rows would need more overlap checks than the compiler makes")
-    w('    before it vectorises a loop; the few steps that need them recompute them."""')
+    w('    before it vectorises a loop; the steps that need them recompute them (dense_paper)."""')
     w("    for j in range(n):")
     w("        x = IN[0, j]")
     w("        v = IN[1, j]")
@@ -98,6 +99,31 @@ def generate() -> str:
     w("        OUT[1, j] = kx12")
     w("        OUT[2, j] = kv12")
     w("        OUT[3, j] = 0.0 if den == 0.0 else abs(h) * e5 / den")
+    w("")
+    w("")
+    w('@jit(error_model="numpy")')
+    w("def dense_paper(IN: np.ndarray, FD: np.ndarray, n: int, k: float, g: float, c0: float,")
+    w("                p0: float, c1: float, p1: float) -> None:")
+    w('    """The dense-output sums of accepted steps 0..n-1 (rows of IN as in attempt_paper):')
+    w("    all sixteen stages again, then FD rows 0..3 = h sum_j D[i, j] dx_j/dt and rows 4..7 the")
+    w('    same of dv/dt (as batch_kernel.dense, coefficients 3..6)."""')
+    w("    for j in range(n):")
+    w("        x = IN[0, j]")
+    w("        v = IN[1, j]")
+    w("        h = IN[2, j]")
+    w("        kx0 = IN[3, j]")
+    w("        kv0 = IN[4, j]")
+    for s in range(1, N_EXT):
+        if s == N_STAGES:
+            w(f"        y = x + h * ({combo(B, 'x', N_STAGES)})")
+            w(f"        kx12 = v + h * ({combo(B, 'v', N_STAGES)})")
+        else:
+            w(f"        y = x + ({combo(A[s], 'x', s)}) * h")
+            w(f"        kx{s} = v + ({combo(A[s], 'v', s)}) * h")
+        force(s, "y", f"kx{s}")
+    for i in range(4):
+        w(f"        FD[{i}, j] = h * ({combo(dop.D[i], 'x', N_EXT)})")
+        w(f"        FD[{4 + i}, j] = h * ({combo(dop.D[i], 'v', N_EXT)})")
     return "\n".join(lines) + "\n"
 
 

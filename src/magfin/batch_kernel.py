@@ -30,7 +30,7 @@ import numba
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
-from magfin._dop853_block import attempt_paper
+from magfin._dop853_block import attempt_paper, dense_paper
 from magfin._jit import jit, magnet_term
 
 _A = np.ascontiguousarray(_dop.A)  # (16, 16): rows 13..15 are the dense-output stages
@@ -243,9 +243,9 @@ def locate(F: np.ndarray, y0: float, level: float, a: float, b: float) -> float:
     """theta in [a, b] where the dense output crosses ``level`` (sign change assumed).
 
     Newton's method on the polynomial, started from the secant through the ends and kept inside
-    the shrinking bracket (bisecting whenever a Newton step would leave it); it stops when the
-    step or the bracket is below 1e-15 (of the step length) or the polynomial is exactly at the
-    level.
+    the shrinking bracket (bisecting whenever a Newton step would leave it). It stops after a
+    Newton step below 1e-8 (of the step length: converging quadratically, that step lands
+    within ~1e-16 of the root), when the bracket is below 1e-15, or at the level exactly.
     """
     ga = dense_eval(F, y0, a) - level
     gb = dense_eval(F, y0, b) - level
@@ -265,10 +265,14 @@ def locate(F: np.ndarray, y0: float, level: float, a: float, b: float) -> float:
             b, gb = c, gc
         else:
             a, ga = c, gc
-        cn = c - gc / dy if dy != 0.0 else 0.5 * (a + b)
-        if not a < cn < b:
+        step = gc / dy if dy != 0.0 else 2.0
+        cn = c - step
+        if a < cn < b:
+            if abs(step) <= 1e-8:  # quadratic convergence: cn is within ~1e-16 of the root
+                return cn
+        else:
             cn = 0.5 * (a + b)
-        if abs(cn - c) <= 1e-15 or b - a <= 1e-15:
+        if b - a <= 1e-15:
             return cn
         c = cn
     return c
@@ -415,6 +419,46 @@ def attempt_general(IN: np.ndarray, OUT: np.ndarray, n: int, k: float, g: float,
         OUT[OUT_ERR, j] = error_norm(x, v, xn, vn, kx, kv, h, atx, atv, rtol)
 
 
+@_jit(error_model="numpy")
+def dense_general(IN: np.ndarray, FD: np.ndarray, n: int, k: float, g: float, alpha: float,
+                  cs: np.ndarray, xs: np.ndarray) -> None:
+    """The dense-output sums of accepted steps 0..n-1, any exponent and number of magnets: the
+    layout (and, for the paper's law, the bits) of :func:`magfin._dop853_block.dense_paper`."""
+    kx = np.empty(N_EXT)
+    kv = np.empty(N_EXT)
+    Fx = np.empty(7)
+    Fv = np.empty(7)
+    for j in range(n):
+        x, v, h = IN[IN_X, j], IN[IN_V, j], IN[IN_H, j]
+        kx[0] = IN[IN_FX, j]
+        kv[0] = IN[IN_FV, j]
+        stages(1, N_STAGES, x, v, h, kx, kv, k, g, alpha, cs, xs)
+        xn, vn = new_state(x, v, kx, kv, h)
+        kx[N_STAGES] = vn
+        kv[N_STAGES] = accel(xn, vn, k, g, alpha, cs, xs)
+        stages(N_STAGES + 1, N_EXT, x, v, h, kx, kv, k, g, alpha, cs, xs)
+        dense(kx, kv, h, x, v, xn, vn, Fx, Fv)
+        for i in range(4):
+            FD[i, j] = Fx[3 + i]
+            FD[4 + i, j] = Fv[3 + i]
+
+
+@_jit(inline="always")
+def dense_from_sums(x: float, v: float, xn: float, vn: float, fx: float, fv: float, fvn: float,
+                    h: float, FD: np.ndarray, q: int, Fx: np.ndarray, Fv: np.ndarray) -> None:
+    """The 7 dense-output coefficients of :func:`dense` from the step's ends (x, v, f at both)
+    and its sums (column ``q`` of FD)."""
+    Fx[0] = xn - x
+    Fv[0] = vn - v
+    Fx[1] = h * fx - Fx[0]
+    Fv[1] = h * fv - Fv[0]
+    Fx[2] = 2 * Fx[0] - h * (vn + fx)
+    Fv[2] = 2 * Fv[0] - h * (fvn + fv)
+    for i in range(4):
+        Fx[3 + i] = FD[i, q]
+        Fv[3 + i] = FD[4 + i, q]
+
+
 @_jit(inline="always")
 def slot_start(j: int, x: float, v: float, p: np.ndarray, cs: np.ndarray, xs: np.ndarray,
                grid: np.ndarray, SL: np.ndarray, GX: np.ndarray, GV: np.ndarray,
@@ -472,8 +516,12 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
     OUT = np.empty((N_OUT, nb))
     T, TN, E0, MS = np.empty(nb), np.empty(nb), np.empty(nb), np.empty(nb)
     REJ = np.zeros(nb, dtype=np.bool_)
+    ACC = np.zeros(nb, dtype=np.bool_)
     IDX = np.empty(nb, dtype=np.int64)
-    kx1, kv1 = np.empty(N_EXT), np.empty(N_EXT)
+    DQ = np.empty(nb, dtype=np.int64)
+    HN = np.empty(nb)
+    IN2 = np.empty((N_IN, nb))
+    FD = np.empty((8, nb))
     Fx, Fv = np.empty(7), np.empty(7)
     nxt = first
     for j in range(nb):
@@ -486,13 +534,32 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
             attempt_paper(IN, OUT, active, k, g, cs[0], xs[0], cs[1], xs[1], atx, atv, rtol)
         else:
             attempt_general(IN, OUT, active, k, g, a, cs, xs, atx, atv, rtol)
+        nd = 0  # accept or reject each attempt; gather the accepted steps that need a dense output
+        for j in range(active):
+            SL[j, S_NFEV] += N_STAGES
+            accepted, h_next = control(OUT[OUT_ERR, j], abs(IN[IN_H, j]), REJ[j])
+            HN[j] = h_next
+            ACC[j] = accepted
+            DQ[j] = -1
+            if not accepted:
+                continue
+            if needs_dense(SL, j, T[j], IN[IN_H, j], IN[IN_X, j], IN[IN_V, j], OUT[OUT_X, j],
+                           OUT[OUT_V, j], p, grid):
+                DQ[j] = nd
+                for r in range(N_IN):
+                    IN2[r, nd] = IN[r, j]
+                nd += 1
+        if nd > 0:  # their sixteen stages, all at once
+            if paper:
+                dense_paper(IN2, FD, nd, k, g, cs[0], xs[0], cs[1], xs[1])
+            else:
+                dense_general(IN2, FD, nd, k, g, a, cs, xs)
         ended_runs = 0
         for j in range(active):
             t, x, v, h = T[j], IN[IN_X, j], IN[IN_V, j], IN[IN_H, j]
-            SL[j, S_NFEV] += N_STAGES
-            accepted, h_next = control(OUT[OUT_ERR, j], abs(h), REJ[j])
+            h_next = HN[j]
             ended = False
-            if not accepted:
+            if not ACC[j]:
                 REJ[j] = True
                 SL[j, S_REJECTED] += 1
                 if h_next < MS[j]:  # the step size underflowed
@@ -503,16 +570,11 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                     IN[IN_H, j] = TN[j] - t
             else:
                 xn, vn = OUT[OUT_X, j], OUT[OUT_V, j]
-                need = needs_dense(SL, j, t, h, x, v, xn, vn, p, grid)
-                if need:  # the step's stages again (the same bits), and the dense output's three
-                    kx1[0] = IN[IN_FX, j]
-                    kv1[0] = IN[IN_FV, j]
-                    stages(1, N_STAGES, x, v, h, kx1, kv1, k, g, a, cs, xs)
-                    kx1[N_STAGES] = vn
-                    kv1[N_STAGES] = OUT[OUT_FV, j]
-                    stages(N_STAGES + 1, N_EXT, x, v, h, kx1, kv1, k, g, a, cs, xs)
+                q = DQ[j]
+                if q >= 0:
                     SL[j, S_NFEV] += N_EXT - N_STAGES - 1
-                    dense(kx1, kv1, h, x, v, xn, vn, Fx, Fv)
+                    dense_from_sums(x, v, xn, vn, IN[IN_FX, j], IN[IN_FV, j], OUT[OUT_FV, j],
+                                    h, FD, q, Fx, Fv)
                     ended = record(SL, j, t, h, x, v, xn, vn, Fx, Fv, True, p, grid, GX, GV)
                 else:
                     record_plain(SL, j, t + h, xn, vn)
