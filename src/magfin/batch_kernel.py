@@ -536,7 +536,6 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
             attempt_general(IN, OUT, active, k, g, a, cs, xs, atx, atv, rtol)
         nd = 0  # accept or reject each attempt; gather the accepted steps that need a dense output
         for j in range(active):
-            SL[j, S_NFEV] += N_STAGES
             accepted, h_next = control(OUT[OUT_ERR, j], abs(IN[IN_H, j]), REJ[j])
             HN[j] = h_next
             ACC[j] = accepted
@@ -600,6 +599,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                 continue
             SL[j, S_ENERGY_DRIFT] = (0.5 * SL[j, S_V] ** 2 + potential(SL[j, S_X], k, a, cs, xs)
                                      - E0[j])
+            SL[j, S_NFEV] += N_STAGES * (SL[j, S_STEPS] + SL[j, S_REJECTED])
             i = IDX[j]
             S[i, :] = SL[j, :]
             gx[i, :] = GX[j, :]
