@@ -262,8 +262,9 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
     orbit
         Locate each turning point and upward center crossing on the dense output, for
         ``x_min``, ``x_max``, ``period``, ``crossings`` (and ``amplitude``, ``frequency``).
-        False skips them (those fields are NaN, ``crossings`` 0): about half the cost when only
-        the final states, contacts and escapes are wanted (``benchmarks/bench_sweep.py``).
+        False skips them (those fields are NaN, ``crossings`` 0), in about three quarters of
+        the time, when only the final states, contacts and escapes are wanted
+        (``benchmarks/bench_sweep.py``).
 
     Returns
     -------

@@ -190,8 +190,8 @@ def sweep(target: Design | Model | Sequence[Model], initial_position: ArrayLike 
         Amplitudes and control settings of the per-design groups (default PointSettings()).
     tolerance, detect_escape, t_grid, orbit
         As in :func:`magfin.batch.integrate_batch` (m, -, s, -): ``orbit=False`` leaves
-        ``x_min``, ``x_max``, ``period``, ``frequency``, ``amplitude`` NaN for about half the
-        cost of the final states.
+        ``x_min``, ``x_max``, ``period``, ``frequency``, ``amplitude`` NaN, in about three
+        quarters of the time.
     contact_distance
         Contact distance (m); None: each design's own (``Design.contact``), or
         :data:`magfin.simulate.DEFAULT_CONTACT` for models.

@@ -207,7 +207,7 @@ def _sweep_budget(design: Design, vary: tuple[str, ...], t_end: float) -> None:
 @click.option("--orbit/--no-orbit", default=True, show_default=True,
               help="Locate each trajectory's turning points and center crossings (x_min, x_max, "
                    "amplitude, period, frequency); --no-orbit leaves them NaN and runs final "
-                   "states, contacts and escapes in about half the time.")
+                   "states, contacts and escapes in about three quarters of the time.")
 @click.option("--out", "out", type=click.Path(dir_okay=True, path_type=Path), default=None,
               help="Write the labelled results: .nc (netCDF) or .zarr.")
 @click.option("--scheduler", default="processes", show_default=True,
