@@ -33,7 +33,8 @@ import tempfile
 import time
 import tracemalloc
 
-os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="magfin-numba-")  # a cold compile
+# a cold compile; setdefault: the pool's spawned workers rerun this module and keep the parent's
+os.environ.setdefault("NUMBA_CACHE_DIR", tempfile.mkdtemp(prefix="magfin-numba-"))
 
 import numba
 import numpy as np
@@ -162,6 +163,10 @@ def main() -> None:
         scalar_fast_path(design.override(damping_ratio=0.1).model(), design.mass,
                          design.contact)
         return
+    # first: timed after the sweeps below, simulate ran 1.5x slower (a process full of their
+    # allocations), which is not what a user's single run sees
+    scalar_fast_path(design.override(damping_ratio=0.1).model(), design.mass, design.contact)
+    print()
     x0 = np.linspace(-3.2e-3, 3.2e-3, N)
     sub = np.linspace(0, N - 1, N_SUB).astype(int)
     fun = plain_rhs(model.k, model.effective_c, model.positions)
@@ -275,8 +280,6 @@ def main() -> None:
     print(f"the same sweep on the process pool ({os.cpu_count()} workers, spawned): "
           f"{t_pool:.2f} s, after {t_start:.2f} s to start the workers (imports, the kernel "
           f"from numba's cache); identical x_final: {same}")
-    print()
-    scalar_fast_path(paper_design(0.1).model(), design.mass, design.contact)
 
 
 if __name__ == "__main__":

@@ -64,12 +64,13 @@ def generate() -> str:
     w("    v, the acceleration there, the error norm (in tolerances). The stages are not kept:")
     w("    written out, their 26 rows would need more overlap checks than the compiler makes")
     w('    before it vectorises a loop; the steps that need them recompute them (dense_paper)."""')
-    w("    for j in range(n):")
-    w("        x = IN[0, j]")
-    w("        v = IN[1, j]")
-    w("        h = IN[2, j]")
-    w("        kx0 = IN[3, j]")
-    w("        kv0 = IN[4, j]")
+    def head() -> None:
+        w("    for j in range(n):")
+        w("        x = IN[0, j]")
+        w("        v = IN[1, j]")
+        w("        h = IN[2, j]")
+        w("        kx0 = IN[3, j]")
+        w("        kv0 = IN[4, j]")
 
     def force(s: int, xq: str, vq: str) -> None:
         w(f"        d = {xq} - p0")
@@ -80,13 +81,20 @@ def generate() -> str:
         w("        m1 = math.copysign(1.0 / (d2 * d2), d)")
         w(f"        kv{s} = ((-k * {xq} - g * {vq}) - c0 * m0) - c1 * m1")
 
-    for s in range(1, N_STAGES):
-        w(f"        y = x + ({combo(A[s], 'x', s)}) * h")
-        w(f"        kx{s} = v + ({combo(A[s], 'v', s)}) * h")
-        force(s, "y", f"kx{s}")
-    w(f"        xn = x + h * ({combo(B, 'x', N_STAGES)})")
-    w(f"        kx12 = v + h * ({combo(B, 'v', N_STAGES)})")
-    force(N_STAGES, "xn", "kx12")
+    def stages(stop: int) -> None:
+        """Stages 1..stop-1; stage 12 at the 8th-order state xn (as batch_kernel.step_stages)."""
+        for s in range(1, stop):
+            if s == N_STAGES:
+                w(f"        xn = x + h * ({combo(B, 'x', N_STAGES)})")
+                w(f"        kx12 = v + h * ({combo(B, 'v', N_STAGES)})")
+                force(s, "xn", "kx12")
+            else:
+                w(f"        y = x + ({combo(A[s], 'x', s)}) * h")
+                w(f"        kx{s} = v + ({combo(A[s], 'v', s)}) * h")
+                force(s, "y", f"kx{s}")
+
+    head()
+    stages(N_STAGES + 1)
     w("        sx = atx + max(abs(x), abs(xn)) * rtol")
     w("        sv = atv + max(abs(v), abs(kx12)) * rtol")
     for comp in ("x", "v"):
@@ -107,20 +115,8 @@ def generate() -> str:
     w('    """The dense-output sums of accepted steps 0..n-1 (rows of IN as in attempt_paper):')
     w("    all sixteen stages again, then FD rows 0..3 = h sum_j D[i, j] dx_j/dt and rows 4..7 the")
     w('    same of dv/dt (as batch_kernel.dense, coefficients 3..6)."""')
-    w("    for j in range(n):")
-    w("        x = IN[0, j]")
-    w("        v = IN[1, j]")
-    w("        h = IN[2, j]")
-    w("        kx0 = IN[3, j]")
-    w("        kv0 = IN[4, j]")
-    for s in range(1, N_EXT):
-        if s == N_STAGES:
-            w(f"        y = x + h * ({combo(B, 'x', N_STAGES)})")
-            w(f"        kx12 = v + h * ({combo(B, 'v', N_STAGES)})")
-        else:
-            w(f"        y = x + ({combo(A[s], 'x', s)}) * h")
-            w(f"        kx{s} = v + ({combo(A[s], 'v', s)}) * h")
-        force(s, "y", f"kx{s}")
+    head()
+    stages(N_EXT)
     for i in range(4):
         w(f"        FD[{i}, j] = h * ({combo(dop.D[i], 'x', N_EXT)})")
         w(f"        FD[{4 + i}, j] = h * ({combo(dop.D[i], 'v', N_EXT)})")

@@ -395,6 +395,21 @@ def stages(first: int, stop: int, x: float, v: float, h: float, Kx: np.ndarray, 
         Kv[s] = accel(xq, vq, k, g, alpha, cs, xs)
 
 
+@_jit(inline="always")
+def step_stages(x: float, v: float, h: float, fx: float, fv: float, Kx: np.ndarray,
+                Kv: np.ndarray, k: float, g: float, alpha: float, cs: np.ndarray,
+                xs: np.ndarray) -> tuple[float, float]:
+    """Stages 0..12 of the step (x, v, h) with f0 = (fx, fv) into Kx, Kv; returns the
+    8th-order state (x, v) at which stage 12 is taken."""
+    Kx[0] = fx
+    Kv[0] = fv
+    stages(1, N_STAGES, x, v, h, Kx, Kv, k, g, alpha, cs, xs)
+    xn, vn = new_state(x, v, Kx, Kv, h)
+    Kx[N_STAGES] = vn
+    Kv[N_STAGES] = accel(xn, vn, k, g, alpha, cs, xs)
+    return xn, vn
+
+
 @_jit(error_model="numpy")
 def attempt_general(IN: np.ndarray, OUT: np.ndarray, n: int, k: float, g: float, alpha: float,
                     cs: np.ndarray, xs: np.ndarray, atx: float, atv: float, rtol: float) -> None:
@@ -407,12 +422,7 @@ def attempt_general(IN: np.ndarray, OUT: np.ndarray, n: int, k: float, g: float,
     kv = np.empty(N_EXT)
     for j in range(n):
         x, v, h = IN[IN_X, j], IN[IN_V, j], IN[IN_H, j]
-        kx[0] = IN[IN_FX, j]
-        kv[0] = IN[IN_FV, j]
-        stages(1, N_STAGES, x, v, h, kx, kv, k, g, alpha, cs, xs)
-        xn, vn = new_state(x, v, kx, kv, h)
-        kx[N_STAGES] = vn
-        kv[N_STAGES] = accel(xn, vn, k, g, alpha, cs, xs)
+        xn, vn = step_stages(x, v, h, IN[IN_FX, j], IN[IN_FV, j], kx, kv, k, g, alpha, cs, xs)
         OUT[OUT_X, j] = xn
         OUT[OUT_V, j] = vn
         OUT[OUT_FV, j] = kv[N_STAGES]
@@ -430,12 +440,7 @@ def dense_general(IN: np.ndarray, FD: np.ndarray, n: int, k: float, g: float, al
     Fv = np.empty(7)
     for j in range(n):
         x, v, h = IN[IN_X, j], IN[IN_V, j], IN[IN_H, j]
-        kx[0] = IN[IN_FX, j]
-        kv[0] = IN[IN_FV, j]
-        stages(1, N_STAGES, x, v, h, kx, kv, k, g, alpha, cs, xs)
-        xn, vn = new_state(x, v, kx, kv, h)
-        kx[N_STAGES] = vn
-        kv[N_STAGES] = accel(xn, vn, k, g, alpha, cs, xs)
+        xn, vn = step_stages(x, v, h, IN[IN_FX, j], IN[IN_FV, j], kx, kv, k, g, alpha, cs, xs)
         stages(N_STAGES + 1, N_EXT, x, v, h, kx, kv, k, g, alpha, cs, xs)
         dense(kx, kv, h, x, v, xn, vn, Fx, Fv)
         for i in range(4):

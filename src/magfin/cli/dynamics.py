@@ -163,7 +163,8 @@ def _response_figure(design: Design, force: float, d: dict[str, Any], out_dir: P
 
 
 #: A sweep may take this many times the single-run step budget (MAGFIN_MAX_STEPS): the compiled
-#: kernel advances ~8e6 steps per CPU second here, so the default (5e8) is about a minute.
+#: kernel advances ~9e6 steps per CPU second here (1.2e7 with --no-orbit), so the default (5e8)
+#: is about half a minute on this 2-core machine.
 SWEEP_STEP_FACTOR = 100
 
 
