@@ -126,3 +126,19 @@ def test_sweep_no_orbit_cli(capsys: pytest.CaptureFixture[str], tmp_path: Path) 
     np.testing.assert_array_equal(on["x_final"].values, off["x_final"].values)
     assert np.all(np.isnan(off["period"].values)) and np.all(np.isfinite(on["amplitude"].values))
     assert (on.attrs["orbit"], off.attrs["orbit"]) == (1, 0)
+
+
+def test_repelling_and_lopsided_magnets_on_the_simd_path(model: Model) -> None:
+    # Two magnets, exponent 4, so the generated loop runs; repelling (c < 0) and lopsided
+    # (unequal constants and distances) designs against the numpy backend (model.force on
+    # arrays): the same steps, the same contacts, final states to the force's rounding.
+    for m in (Model(k=model.k, c=(-model.c[0], -model.c[1]), positions=model.positions),
+              Model(k=0.7 * model.k, c=(0.6 * model.c[0], 1.3 * model.c[1]),
+                    positions=(-0.008, 0.012), gamma=2.0)):
+        x0 = np.linspace(-3.5e-3, 3.5e-3, 11)
+        a = integrate_batch(m, x0, 0.01, 1.5, tolerance=1e-10)
+        b = integrate_batch(m, x0, 0.01, 1.5, tolerance=1e-10, backend="numpy")
+        np.testing.assert_array_equal(a.steps, b.steps)
+        np.testing.assert_array_equal(a.status, b.status)
+        np.testing.assert_allclose(a.x_final, b.x_final, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(a.contact_time, b.contact_time, rtol=1e-12)
