@@ -123,6 +123,21 @@ def generate() -> str:
     return "\n".join(lines) + "\n"
 
 
+def clear_kernel_cache() -> list[Path]:
+    """Remove numba's cached machine code of the kernels that call the generated functions.
+
+    numba checks a cached function against its own file's time stamp only: batch_kernel's
+    cached chunk loop would keep the old attempt after this file changes. (Only the cache next
+    to the sources; one under NUMBA_CACHE_DIR is the user's to clear.)
+    """
+    cache = OUT.parent / "__pycache__"
+    stale = [f for pattern in ("batch_kernel.*.nb[ic]", "_dop853_block.*.nb[ic]")
+             for f in sorted(cache.glob(pattern))]
+    for f in stale:
+        f.unlink()
+    return stale
+
+
 if __name__ == "__main__":
     OUT.write_text(generate())
-    print(f"wrote {OUT}")
+    print(f"wrote {OUT}; removed {len(clear_kernel_cache())} cached kernel files")
