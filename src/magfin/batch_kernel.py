@@ -13,13 +13,17 @@ taken by the next of the chunk. For the paper's force law the attempt is the gen
 loop of :mod:`magfin._dop853_block`; for any other exponent or number of magnets it is
 :func:`attempt_general`, the same arithmetic through the scalar functions below.
 
-The dense output costs three extra force evaluations, so the compiled kernel builds it only for
-steps that contain something to locate: a grid time, an upward crossing of the reference position
-(for the period), a turning point (v = 0, for the extremes), a contact or an escape.
+The dense output costs three extra stages (and, in the compiled kernel, which does not keep a
+step's stages, those stages again), so it is built only for steps that contain something to
+locate: a grid time, an upward crossing of the reference position (for the period), a turning
+point (v = 0, for the extremes), a contact or an escape; ``P_ORBIT = 0`` drops the crossings
+and turning points.
 
 Caching: the functions are compiled with ``cache=True`` when numba finds a writable cache
 directory (next to this file, else numba's user-wide cache, or ``NUMBA_CACHE_DIR`` if set); when
 it finds none, decorating with ``cache=True`` raises, and they are compiled without a cache.
+numba checks a cached function against its own file only: after editing :mod:`magfin._jit` or
+regenerating :mod:`magfin._dop853_block` (whose script does it), clear this module's cache.
 """
 
 from __future__ import annotations
@@ -66,9 +70,9 @@ _jit = jit
 
 
 # accel and stage_state are inlined in numba's IR: called 12 times a step, as calls they pass
-# their arrays member by member; inlined, the serial kernel ran 10% faster (1.06 s against
-# 1.17 s of thread CPU for 10,000 trajectories x 10 s on a loaded 2-core machine), the numbers
-# bit for bit the same
+# their arrays member by member; inlined, the one-trajectory-per-thread kernel this module had
+# before the blocks ran 10% faster (1.06 s against 1.17 s of thread CPU for 10,000 trajectories
+# x 10 s), the numbers bit for bit the same. They serve the general-law path.
 @_jit(inline="always")
 def accel(x: float, v: float, k: float, gamma: float, alpha: float, cs: np.ndarray,
           xs: np.ndarray) -> float:
