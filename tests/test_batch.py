@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import tracemalloc
 
 import numpy as np
@@ -212,9 +211,8 @@ def test_bias_and_exponent_compiled_in(model: Model, alpha: float) -> None:
     assert np.all(r.status == 0)
 
 
-@pytest.mark.skipif(not os.environ.get("MAGFIN_SLOW"),
-                    reason="100,000 trajectories; set MAGFIN_SLOW=1")
 def test_hundred_thousand_endpoints_bounded_memory(model: Model) -> None:
+    # (about 4 s with the block kernel: no longer a slow test)
     tracemalloc.start()
     ds = sweep(model, np.linspace(-3.2e-3, 3.2e-3, 100_000), 0.0, 10.0, tolerance=1e-11)
     peak = tracemalloc.get_traced_memory()[1]
