@@ -39,7 +39,6 @@ from magfin._jit import jit, magnet_term
 
 _A = np.ascontiguousarray(_dop.A)  # (16, 16): rows 13..15 are the dense-output stages
 _B = np.ascontiguousarray(_dop.B)  # (12,)
-_C = np.ascontiguousarray(_dop.C)  # (16,)
 _E3 = np.ascontiguousarray(_dop.E3)  # (13,)
 _E5 = np.ascontiguousarray(_dop.E5)  # (13,)
 _D = np.ascontiguousarray(_dop.D)  # (4, 16)
@@ -66,14 +65,12 @@ P_ORBIT = 14  # 1: locate turning points and center crossings (extremes, period)
 N_PARAMS = 15
 
 
-_jit = jit
-
 
 # accel and stage_state are inlined in numba's IR: called 12 times a step, as calls they pass
 # their arrays member by member; inlined, the one-trajectory-per-thread kernel this module had
 # before the blocks ran 10% faster (1.06 s against 1.17 s of thread CPU for 10,000 trajectories
 # x 10 s), the numbers bit for bit the same. They serve the general-law path.
-@_jit(inline="always")
+@jit(inline="always")
 def accel(x: float, v: float, k: float, gamma: float, alpha: float, cs: np.ndarray,
           xs: np.ndarray) -> float:
     """Acceleration (m s^-2): sum_i -c_i sign(d)|d|^-alpha - k x - gamma v, d = x - x_i."""
@@ -83,7 +80,7 @@ def accel(x: float, v: float, k: float, gamma: float, alpha: float, cs: np.ndarr
     return a
 
 
-@_jit()
+@jit()
 def potential(x: float, k: float, alpha: float, cs: np.ndarray, xs: np.ndarray) -> float:
     """V(x) (J/kg) as magfin.model.potential: k x^2/2 - sum c_i (|d|^(1-a) - |x_i|^(1-a))/(a-1)."""
     out = 0.5 * k * x * x
@@ -92,7 +89,7 @@ def potential(x: float, k: float, alpha: float, cs: np.ndarray, xs: np.ndarray) 
     return out
 
 
-@_jit(inline="always")
+@jit(inline="always")
 def stage_state(s: int, x: float, v: float, Kx: np.ndarray, Kv: np.ndarray,
                 h: float) -> tuple[float, float]:
     """State at which stage ``s`` is evaluated: y + h sum_j A[s, j] K[j]."""
@@ -106,7 +103,7 @@ def stage_state(s: int, x: float, v: float, Kx: np.ndarray, Kv: np.ndarray,
     return x + dx * h, v + dv * h
 
 
-@_jit()
+@jit()
 def new_state(x: float, v: float, Kx: np.ndarray, Kv: np.ndarray,
               h: float) -> tuple[float, float]:
     """The 8th-order solution y + h sum_j B[j] K[j]."""
@@ -120,7 +117,7 @@ def new_state(x: float, v: float, Kx: np.ndarray, Kv: np.ndarray,
     return x + h * dx, v + h * dv
 
 
-@_jit()
+@jit()
 def error_norm(x: float, v: float, xn: float, vn: float, Kx: np.ndarray, Kv: np.ndarray,
                h: float, atol_x: float, atol_v: float, rtol: float) -> float:
     """scipy's DOP853 error norm (the 5th- and 3rd-order estimates blended), in tolerances."""
@@ -143,7 +140,13 @@ def error_norm(x: float, v: float, xn: float, vn: float, Kx: np.ndarray, Kv: np.
     return 0.0 if den == 0.0 else abs(h) * e5 / den
 
 
-@_jit(inline="always")
+@jit(inline="always")
+def min_step(t: float) -> float:
+    """scipy's smallest step (s) at time t: ten times the spacing of doubles there."""
+    return 10 * abs(np.nextafter(t, np.inf) - t)
+
+
+@jit(inline="always")
 def control(err: float, h_abs: float, rejected: bool) -> tuple[bool, float]:
     """(accept?, next |h|) from the error norm, scipy's rule (no growth right after a rejection).
 
@@ -161,7 +164,7 @@ def control(err: float, h_abs: float, rejected: bool) -> tuple[bool, float]:
     return False, h_abs * max(_MIN_FACTOR, _SAFETY / math.sqrt(math.sqrt(math.sqrt(err))))
 
 
-@_jit()
+@jit()
 def initial_h0(x: float, v: float, fx: float, fv: float, t_end: float, atol_x: float,
                atol_v: float, rtol: float) -> float:
     """First half of scipy's select_initial_step: the trial step h0 (s)."""
@@ -173,7 +176,7 @@ def initial_h0(x: float, v: float, fx: float, fv: float, t_end: float, atol_x: f
     return min(h0, t_end)
 
 
-@_jit()
+@jit()
 def initial_h(x: float, v: float, fx: float, fv: float, f1x: float, f1v: float, h0: float,
               t_end: float, atol_x: float, atol_v: float, rtol: float, max_step: float) -> float:
     """Second half of select_initial_step, given f1 = f(y + h0 f0)."""
@@ -188,7 +191,7 @@ def initial_h(x: float, v: float, fx: float, fv: float, f1x: float, f1v: float, 
     return min(100 * h0, h1, t_end, max_step)
 
 
-@_jit()
+@jit()
 def dense(Kx: np.ndarray, Kv: np.ndarray, h: float, x: float, v: float, xn: float, vn: float,
           Fx: np.ndarray, Fv: np.ndarray) -> None:
     """Fill the 7 coefficients of scipy's DOP853 dense output (all 16 stages in K)."""
@@ -212,7 +215,7 @@ def dense(Kx: np.ndarray, Kv: np.ndarray, h: float, x: float, v: float, xn: floa
         Fv[3 + i] = h * sv
 
 
-@_jit()
+@jit()
 def dense_eval(F: np.ndarray, y0: float, theta: float) -> float:
     """The dense output at fraction ``theta`` of the step (scipy's nested form)."""
     y = 0.0
@@ -225,7 +228,7 @@ def dense_eval(F: np.ndarray, y0: float, theta: float) -> float:
     return y + y0
 
 
-@_jit()
+@jit()
 def dense_eval_slope(F: np.ndarray, y0: float, theta: float) -> tuple[float, float]:
     """The dense output at ``theta`` and its derivative d/dtheta (the nested form, differentiated
     alongside)."""
@@ -242,7 +245,7 @@ def dense_eval_slope(F: np.ndarray, y0: float, theta: float) -> tuple[float, flo
     return y + y0, dy
 
 
-@_jit()
+@jit()
 def locate(F: np.ndarray, y0: float, level: float, a: float, b: float) -> float:
     """theta in [a, b] where the dense output crosses ``level`` (sign change assumed).
 
@@ -282,7 +285,7 @@ def locate(F: np.ndarray, y0: float, level: float, a: float, b: float) -> float:
     return c
 
 
-@_jit(inline="always")
+@jit(inline="always")
 def needs_dense(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: float,
                 vn: float, p: np.ndarray, grid: np.ndarray) -> bool:
     """Whether the accepted step (t, t + h] of summary row ``r`` holds anything the dense
@@ -296,7 +299,7 @@ def needs_dense(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, x
                 and p[P_ESC_LO] <= x <= p[P_ESC_HI] and not p[P_ESC_LO] <= xn <= p[P_ESC_HI]))
 
 
-@_jit(inline="always")
+@jit(inline="always")
 def record_plain(S: np.ndarray, r: int, t: float, x: float, v: float) -> None:
     """What every accepted step records: its end (t, x, v), the step count and the extremes
     over step ends (the turning points between them are added by :func:`record`)."""
@@ -308,18 +311,19 @@ def record_plain(S: np.ndarray, r: int, t: float, x: float, v: float) -> None:
     S[r, S_STEPS] += 1
 
 
-@_jit()
+@jit()
 def record(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: float,
-           vn: float, Fx: np.ndarray, Fv: np.ndarray, have_dense: bool, p: np.ndarray,
-           grid: np.ndarray, gx: np.ndarray, gv: np.ndarray) -> bool:
+           vn: float, Fx: np.ndarray, Fv: np.ndarray, p: np.ndarray, grid: np.ndarray,
+           gx: np.ndarray, gv: np.ndarray) -> bool:
     """Update summary row ``r`` of ``S`` (and grid rows ``r`` of ``gx, gv``) with the accepted
-    step (t, t + h]; True if it ends the run.
+    step (t, t + h] and its dense output (Fx, Fv); True if it ends the run. (A step without a
+    dense output records only :func:`record_plain`.)
 
     A contact ends the run at the located touching time; everything else in the step is taken
     up to that time only.
     """
     theta_end = 1.0
-    if have_dense and (xn <= p[P_LO] or xn >= p[P_HI]):
+    if xn <= p[P_LO] or xn >= p[P_HI]:
         level = p[P_LO] if xn <= p[P_LO] else p[P_HI]
         theta_end = locate(Fx, x, level, 0.0, 1.0)
         xn = level
@@ -328,33 +332,32 @@ def record(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: fl
         S[r, S_CONTACT_T] = t + theta_end * h
         S[r, S_CONTACT_X] = xn
     t_end = t + theta_end * h
-    if have_dense:
-        gi = int(S[r, S_GRID_INDEX])
-        while gi < grid.size and grid[gi] <= t_end:
-            th = (grid[gi] - t) / h
-            gx[r, gi] = dense_eval(Fx, x, th)
-            gv[r, gi] = dense_eval(Fv, v, th)
-            gi += 1
-        S[r, S_GRID_INDEX] = gi
-        orbit = p[P_ORBIT] != 0.0
-        if orbit and x < p[P_XREF] <= xn:
-            tc = t + locate(Fx, x, p[P_XREF], 0.0, theta_end) * h
-            if S[r, S_CROSS_N] == 0:
-                S[r, S_CROSS_FIRST] = tc
-            S[r, S_CROSS_LAST] = tc
-            S[r, S_CROSS_N] += 1
-        if orbit and v * vn <= 0.0 and (v != 0.0 or vn != 0.0):
-            xe = dense_eval(Fx, x, locate(Fv, v, 0.0, 0.0, theta_end))
-            S[r, S_XMIN] = min(S[r, S_XMIN], xe)
-            S[r, S_XMAX] = max(S[r, S_XMAX], xe)
-        lo, hi = p[P_ESC_LO], p[P_ESC_HI]
-        if S[r, S_ESCAPE_T] != S[r, S_ESCAPE_T] and lo <= x <= hi and not lo <= xn <= hi:
-            S[r, S_ESCAPE_T] = t + locate(Fx, x, lo if xn < lo else hi, 0.0, theta_end) * h
+    gi = int(S[r, S_GRID_INDEX])
+    while gi < grid.size and grid[gi] <= t_end:
+        th = (grid[gi] - t) / h
+        gx[r, gi] = dense_eval(Fx, x, th)
+        gv[r, gi] = dense_eval(Fv, v, th)
+        gi += 1
+    S[r, S_GRID_INDEX] = gi
+    orbit = p[P_ORBIT] != 0.0
+    if orbit and x < p[P_XREF] <= xn:
+        tc = t + locate(Fx, x, p[P_XREF], 0.0, theta_end) * h
+        if S[r, S_CROSS_N] == 0:
+            S[r, S_CROSS_FIRST] = tc
+        S[r, S_CROSS_LAST] = tc
+        S[r, S_CROSS_N] += 1
+    if orbit and v * vn <= 0.0 and (v != 0.0 or vn != 0.0):
+        xe = dense_eval(Fx, x, locate(Fv, v, 0.0, 0.0, theta_end))
+        S[r, S_XMIN] = min(S[r, S_XMIN], xe)
+        S[r, S_XMAX] = max(S[r, S_XMAX], xe)
+    lo, hi = p[P_ESC_LO], p[P_ESC_HI]
+    if S[r, S_ESCAPE_T] != S[r, S_ESCAPE_T] and lo <= x <= hi and not lo <= xn <= hi:
+        S[r, S_ESCAPE_T] = t + locate(Fx, x, lo if xn < lo else hi, 0.0, theta_end) * h
     record_plain(S, r, t_end, xn, vn)
     return S[r, S_STATUS] == STATUS_CONTACT
 
 
-@_jit()
+@jit()
 def start_row(S: np.ndarray, r: int, x: float, v: float, grid: np.ndarray, gx: np.ndarray,
               gv: np.ndarray) -> None:
     """Initialise summary row ``r`` at t = 0 (NaN for events that have not happened)."""
@@ -388,7 +391,7 @@ OUT_X, OUT_V, OUT_FV, OUT_ERR = 0, 1, 2, 3
 N_IN, N_OUT = 5, 4
 
 
-@_jit(inline="always")
+@jit(inline="always")
 def stages(first: int, stop: int, x: float, v: float, h: float, Kx: np.ndarray, Kv: np.ndarray,
            k: float, g: float, alpha: float, cs: np.ndarray, xs: np.ndarray) -> None:
     """Stages ``first..stop-1`` (not 12, the new state's) of a step (x, v, h) into Kx, Kv,
@@ -399,7 +402,7 @@ def stages(first: int, stop: int, x: float, v: float, h: float, Kx: np.ndarray, 
         Kv[s] = accel(xq, vq, k, g, alpha, cs, xs)
 
 
-@_jit(inline="always")
+@jit(inline="always")
 def step_stages(x: float, v: float, h: float, fx: float, fv: float, Kx: np.ndarray,
                 Kv: np.ndarray, k: float, g: float, alpha: float, cs: np.ndarray,
                 xs: np.ndarray) -> tuple[float, float]:
@@ -414,7 +417,7 @@ def step_stages(x: float, v: float, h: float, fx: float, fv: float, Kx: np.ndarr
     return xn, vn
 
 
-@_jit(error_model="numpy")
+@jit(error_model="numpy")
 def attempt_general(IN: np.ndarray, OUT: np.ndarray, n: int, k: float, g: float, alpha: float,
                     cs: np.ndarray, xs: np.ndarray, atx: float, atv: float, rtol: float) -> None:
     """One attempt of trajectories 0..n-1 of a block, any exponent and number of magnets.
@@ -433,7 +436,7 @@ def attempt_general(IN: np.ndarray, OUT: np.ndarray, n: int, k: float, g: float,
         OUT[OUT_ERR, j] = error_norm(x, v, xn, vn, kx, kv, h, atx, atv, rtol)
 
 
-@_jit(error_model="numpy")
+@jit(error_model="numpy")
 def dense_general(IN: np.ndarray, FD: np.ndarray, n: int, k: float, g: float, alpha: float,
                   cs: np.ndarray, xs: np.ndarray) -> None:
     """The dense-output sums of accepted steps 0..n-1, any exponent and number of magnets: the
@@ -452,7 +455,7 @@ def dense_general(IN: np.ndarray, FD: np.ndarray, n: int, k: float, g: float, al
             FD[4 + i, j] = Fv[3 + i]
 
 
-@_jit(inline="always")
+@jit(inline="always")
 def dense_from_sums(x: float, v: float, xn: float, vn: float, fx: float, fv: float, fvn: float,
                     h: float, FD: np.ndarray, q: int, Fx: np.ndarray, Fv: np.ndarray) -> None:
     """The 7 dense-output coefficients of :func:`dense` from the step's ends (x, v, f at both)
@@ -468,7 +471,7 @@ def dense_from_sums(x: float, v: float, xn: float, vn: float, fx: float, fv: flo
         Fv[3 + i] = FD[4 + i, q]
 
 
-@_jit(inline="always")
+@jit(inline="always")
 def slot_start(j: int, x: float, v: float, p: np.ndarray, cs: np.ndarray, xs: np.ndarray,
                grid: np.ndarray, SL: np.ndarray, GX: np.ndarray, GV: np.ndarray,
                IN: np.ndarray, T: np.ndarray, TN: np.ndarray, E0: np.ndarray,
@@ -484,7 +487,7 @@ def slot_start(j: int, x: float, v: float, p: np.ndarray, cs: np.ndarray, xs: np
     h_abs = initial_h(x, v, fx, fv, v + h0 * fv, f1v, h0, t_end, atx, atv, rtol,
                       p[P_MAX_STEP])
     SL[j, S_NFEV] = 2
-    ms = 10 * abs(np.nextafter(0.0, np.inf))
+    ms = min_step(0.0)
     MS[j] = ms
     T[j] = 0.0
     TN[j] = min(min(max(h_abs, ms), p[P_MAX_STEP]), t_end)
@@ -583,7 +586,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                     SL[j, S_NFEV] += N_EXT - N_STAGES - 1
                     dense_from_sums(x, v, xn, vn, IN[IN_FX, j], IN[IN_FV, j], OUT[OUT_FV, j],
                                     h, FD, q, Fx, Fv)
-                    ended = record(SL, j, t, h, x, v, xn, vn, Fx, Fv, True, p, grid, GX, GV)
+                    ended = record(SL, j, t, h, x, v, xn, vn, Fx, Fv, p, grid, GX, GV)
                 else:
                     record_plain(SL, j, t + h, xn, vn)
                 if not ended:
@@ -600,7 +603,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                         SL[j, S_STATUS] = STATUS_FAILED
                         ended = True
                     else:
-                        ms = 10 * abs(np.nextafter(tn, np.inf) - tn)
+                        ms = min_step(tn)
                         MS[j] = ms
                         TN[j] = min(tn + min(max(h_next, ms), max_step), t_end)
                         IN[IN_H, j] = TN[j] - tn
@@ -637,7 +640,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
             active = w
 
 
-_run_chunk_jit = _jit()(_run_chunk)
+_run_chunk_jit = jit()(_run_chunk)
 
 
 def chunk_bounds(n: int, chunks: int) -> np.ndarray:
@@ -665,11 +668,11 @@ def _kernel_serial(x0: np.ndarray, v0: np.ndarray, p: np.ndarray, cs: np.ndarray
 #: are themselves run in parallel, e.g. Dask tasks, where nested numba parallelism is not
 #: supported). Two functions, not one compiled twice: numba's cache keys a function by its name
 #: and signature, not by ``parallel``, and would hand one version's machine code to the other.
-kernel_parallel = _jit(parallel=True)(_kernel_parallel)
-kernel_serial = _jit(nogil=True)(_kernel_serial)
+kernel_parallel = jit(parallel=True)(_kernel_parallel)
+kernel_serial = jit(nogil=True)(_kernel_serial)
 
 
-@_jit()
+@jit()
 def finish_attempts(idx: np.ndarray, S: np.ndarray, T: np.ndarray, X: np.ndarray,
                     V: np.ndarray, FX: np.ndarray, FV: np.ndarray, H: np.ndarray,
                     REJ: np.ndarray, Kx: np.ndarray, Kv: np.ndarray, p: np.ndarray,
@@ -695,13 +698,13 @@ def finish_attempts(idx: np.ndarray, S: np.ndarray, T: np.ndarray, X: np.ndarray
             REJ[i] = True
             S[i, S_REJECTED] += 1
             H[i] = h_next
-            if h_next < 10 * abs(np.nextafter(T[i], np.inf) - T[i]):
+            if h_next < min_step(T[i]):
                 S[i, S_STATUS] = STATUS_FAILED
                 done[i] = True
             continue
         REJ[i] = False
         dense(kx, kv, h, x, v, xn, vn, Fx, Fv)
-        stop = record(S, i, T[i], h, x, v, xn, vn, Fx, Fv, True, p, grid, gx, gv)
+        stop = record(S, i, T[i], h, x, v, xn, vn, Fx, Fv, p, grid, gx, gv)
         T[i] = T[i] + h
         X[i], V[i] = xn, vn
         FX[i], FV[i] = kx[N_STAGES], kv[N_STAGES]
@@ -712,7 +715,7 @@ def finish_attempts(idx: np.ndarray, S: np.ndarray, T: np.ndarray, X: np.ndarray
                 S[i, S_STATUS] = STATUS_FAILED
 
 
-@_jit()
+@jit()
 def start_all(S: np.ndarray, X: np.ndarray, V: np.ndarray, FV: np.ndarray, p: np.ndarray,
               grid: np.ndarray, gx: np.ndarray, gv: np.ndarray, H0: np.ndarray) -> None:
     """numpy backend: summary rows at t = 0 and the trial steps h0, given f0 = (V, FV)."""
@@ -723,7 +726,7 @@ def start_all(S: np.ndarray, X: np.ndarray, V: np.ndarray, FV: np.ndarray, p: np
         S[i, S_NFEV] = 2
 
 
-@_jit()
+@jit()
 def first_steps(X: np.ndarray, V: np.ndarray, FV: np.ndarray, F1V: np.ndarray, H0: np.ndarray,
                 p: np.ndarray, H: np.ndarray) -> None:
     """numpy backend: the initial steps, given f1 at y + h0 f0."""
@@ -732,15 +735,15 @@ def first_steps(X: np.ndarray, V: np.ndarray, FV: np.ndarray, F1V: np.ndarray, H
                          p[P_TEND], p[P_ATOL_X], p[P_ATOL_V], p[P_RTOL], p[P_MAX_STEP])
 
 
-@_jit()
+@jit()
 def clip_steps(idx: np.ndarray, T: np.ndarray, H: np.ndarray, p: np.ndarray) -> None:
     """numpy backend: the step each active trajectory attempts (kernel's min-step and end rule)."""
     for i in idx:
-        h = min(max(H[i], 10 * abs(np.nextafter(T[i], np.inf) - T[i])), p[P_MAX_STEP])
+        h = min(max(H[i], min_step(T[i])), p[P_MAX_STEP])
         H[i] = min(T[i] + h, p[P_TEND]) - T[i]
 
 
-@_jit()
+@jit()
 def stage_inputs(s: int, idx: np.ndarray, X: np.ndarray, V: np.ndarray, H: np.ndarray,
                  Kx: np.ndarray, Kv: np.ndarray, xs_out: np.ndarray, vs_out: np.ndarray) -> None:
     """numpy backend: the states where stage ``s`` is evaluated (stage 12 at the new state)."""
