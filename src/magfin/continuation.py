@@ -48,7 +48,7 @@ from magfin.equilibria import FixedPoint, fixed_points, search_domain
 from magfin.equilibria import describe as describe_fixed_point
 from magfin.errors import MagfinError, check_finite
 from magfin.families import design_family
-from magfin.jsonutil import clean
+from magfin.jsonutil import clean, complex_pairs
 from magfin.model import Model, force_derivative
 
 if TYPE_CHECKING:
@@ -77,7 +77,7 @@ class BranchPoint:
 
     def to_dict(self) -> dict[str, Any]:
         return {"value": self.value, "x": self.x, "kind": self.kind,
-                "eigenvalues": [[e.real, e.imag] for e in self.eigenvalues]}
+                "eigenvalues": complex_pairs(self.eigenvalues)}
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,7 @@ class Bifurcation:
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "value": self.value, "x": self.x,
-                "eigenvalues": [[e.real, e.imag] for e in self.eigenvalues],
+                "eigenvalues": complex_pairs(self.eigenvalues),
                 "branches": list(self.branches), "degenerate": self.degenerate}
 
 

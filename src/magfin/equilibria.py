@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from magfin.jsonutil import complex_pairs
 from magfin.model import (
     Model,
     critical_ratio,
@@ -69,7 +70,7 @@ class FixedPoint:
 
     def to_dict(self) -> dict[str, Any]:
         return {"x": self.x, "kind": self.kind, "trace": self.trace, "det": self.det,
-                "eigenvalues": [[e.real, e.imag] for e in self.eigenvalues],
+                "eigenvalues": complex_pairs(self.eigenvalues),
                 "energy": self.energy}
 
 

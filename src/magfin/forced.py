@@ -27,7 +27,7 @@ from scipy.optimize import brentq
 from magfin.arclength import ConvergenceError, Curve, correct, tangent, trace
 from magfin.equilibria import analyse
 from magfin.errors import MagfinError, check_finite
-from magfin.jsonutil import clean
+from magfin.jsonutil import clean, complex_pairs
 from magfin.model import Model, force_derivative
 
 Vector = NDArray[np.float64]
@@ -107,7 +107,7 @@ class Orbit:
                 "phase": self.phase, "stable": self.stable,
                 "first_harmonic": self.first_harmonic, "mean": self.mean,
                 "x0": self.x0, "v0": self.v0,
-                "multipliers": [[m.real, m.imag] for m in self.multipliers]}
+                "multipliers": complex_pairs(self.multipliers)}
 
 
 @dataclass(frozen=True)

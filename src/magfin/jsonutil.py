@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import Any
 
 
@@ -15,3 +16,8 @@ def clean(obj: Any) -> Any:
     if isinstance(obj, list | tuple):
         return [clean(v) for v in obj]
     return obj
+
+
+def complex_pairs(values: Iterable[complex]) -> list[list[float]]:
+    """Complex numbers (eigenvalues, multipliers) as JSON pairs ``[real, imag]`` of floats."""
+    return [[z.real, z.imag] for z in map(complex, values)]

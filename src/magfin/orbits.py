@@ -22,6 +22,7 @@ from scipy.integrate import solve_ivp
 from magfin.arclength import correct, trace
 from magfin.equilibria import analyse
 from magfin.errors import MagfinError, check_finite
+from magfin.jsonutil import complex_pairs
 from magfin.model import Model, force_derivative
 
 Vector = NDArray[np.float64]
@@ -61,7 +62,7 @@ class FreeOrbits:
     def to_dict(self) -> dict[str, Any]:
         return {"center": self.center, "end": self.end, "points": [
             {"amplitude": float(a), "period": float(t), "frequency_hz": float(1 / t),
-             "multipliers": [[complex(m).real, complex(m).imag] for m in mu]}
+             "multipliers": complex_pairs(mu)}
             for a, t, mu in zip(self.amplitude, self.period, self.multipliers, strict=True)]}
 
 
