@@ -233,3 +233,11 @@ def test_cli_sweep(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     back = xr.load_dataset(tmp_path / "s.nc", engine=netcdf_engine())
     assert back["frequency_small"].dims == ("fin.thickness",)
     assert "thickness = 0.0005" in back.attrs["design"]
+
+
+def test_cli_sweep_bad_start_before_any_task(capsys: pytest.CaptureFixture[str]) -> None:
+    # a start on a magnet is refused before the first task runs: one line, no progress lines
+    code, out, err = run_cli(capsys, "sweep", "--vary", "initial_position=0.001:0.009:3",
+                             "--t-end", "1", "--scheduler", "local")
+    assert code == 2 and "initial position" in err and out == ""
+    assert len(err.strip().splitlines()) == 1

@@ -170,8 +170,20 @@ def _check_grid(t_grid: ArrayLike | None, t_end: float, n: int,
     return g
 
 
-def _check_starts(model: Model, x0: NDArray[np.float64], v0: NDArray[np.float64],
+def check_starts(model: Model, x0: NDArray[np.float64], v0: NDArray[np.float64],
                   contact_distance: float) -> None:
+    """Refuse (MagfinError) starts outside the gap or non-finite velocities, before any work.
+
+    Parameters
+    ----------
+    model
+        Model constants (its magnets bound the gap).
+    x0, v0
+        Initial positions (m) and velocities (m/s), 1-D.
+    contact_distance
+        Center-to-center distance (m) at which the fin touches a magnet: a start must be
+        farther than that from both.
+    """
     lo, hi = model.domain
     a, b = lo + contact_distance, hi - contact_distance
     bad = ~((x0 > a) & (x0 < b))
@@ -283,7 +295,7 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
     # numba would warn on reading the flag
     xa = np.array(xa.ravel(), dtype=float)
     va = np.array(va.ravel(), dtype=float)
-    _check_starts(model, xa, va, contact_distance)
+    check_starts(model, xa, va, contact_distance)
     grid = _check_grid(t_grid, t_end, xa.size, memory_budget)
     p = step_parameters(model, t_end, tolerance, contact_distance, detect_escape, max_steps,
                         analysis, orbit)

@@ -37,7 +37,13 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
-from magfin.batch import DEFAULT_MEMORY_BUDGET, BatchResult, grid_bytes, integrate_batch
+from magfin.batch import (
+    DEFAULT_MEMORY_BUDGET,
+    BatchResult,
+    check_starts,
+    grid_bytes,
+    integrate_batch,
+)
 from magfin.equilibria import EquilibriumAnalysis
 from magfin.errors import MagfinError, check_finite
 from magfin.families import DESIGN_PARAMETERS, FAMILY_UNITS, design_family, model_family
@@ -252,6 +258,9 @@ def sweep(target: Design | Model | Sequence[Model], initial_position: ArrayLike 
     vs = np.atleast_1d(np.asarray(initial_velocity, dtype=float))
     xg, vg = (a.ravel() for a in np.meshgrid(xs, vs, indexing="ij"))
     n_ic = xg.size if trajectories else 0
+    if trajectories:  # every start against every design, before any task runs
+        for m, c in zip(models, contacts, strict=True):
+            check_starts(m, xg, vg, c)
     grid = None if t_grid is None else np.atleast_1d(np.asarray(t_grid, dtype=float))
     if grid is not None and grid_bytes(len(models) * n_ic, grid.size) > memory_budget:
         need = grid_bytes(len(models) * n_ic, grid.size)
