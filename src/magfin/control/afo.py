@@ -46,12 +46,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from magfin.core.errors import check_finite
+
+if TYPE_CHECKING:
+    from magfin.integrate.closed_loop_laws import KernelLaw
 
 FloatArray = NDArray[np.float64]
 
@@ -197,6 +200,20 @@ class AdaptiveOscillator:
             (1/A, omega/A, omega^2), in the loop's per-unit-A convention.
         """
         return np.array([1.0 / amplitude, omega / amplitude, omega**2])
+
+    def kernel_law(self) -> KernelLaw | None:
+        """This law encoded for the compiled closed loop (:mod:`magfin.integrate.closed_loop`),
+        the same numbers as :meth:`output` and :meth:`state_derivative` (its limit included).
+
+        Returns
+        -------
+        KernelLaw or None
+            The law's code and parameter vector.
+        """
+        from magfin.integrate.closed_loop_laws import afo_law
+
+        return afo_law(self.center, self.amplitude, self.k_a, self.k_h, self.coupling,
+                       self.max_accel, self.turning_power)
 
     def to_dict(self) -> dict[str, Any]:
         """The law's name and parameters as plain JSON data.

@@ -66,7 +66,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,6 +78,9 @@ from magfin.dynamics.equilibria import EquilibriumAnalysis, analyse
 from magfin.dynamics.orbit_loss import orbit_energy
 from magfin.physics.energetics import energy, scalar_potential
 from magfin.physics.model import Model, force
+
+if TYPE_CHECKING:
+    from magfin.integrate.closed_loop_laws import KernelLaw
 
 FloatArray = NDArray[np.float64]
 
@@ -360,6 +363,29 @@ class BiasStart:
             [1/A], then none.
         """
         return np.array([1.0 / amplitude])
+
+    def kernel_law(self) -> KernelLaw | None:
+        """This law encoded for the compiled closed loop (:mod:`magfin.integrate.closed_loop`),
+        the same numbers as :meth:`output` and :meth:`state_derivative` (the hold law's
+        too, its limit included).
+
+        Returns
+        -------
+        KernelLaw or None
+            The law's code and parameter vector; None when a model it needs is not the
+            power law.
+        """
+        from magfin.integrate.closed_loop_laws import bias_start_law, energy_values
+
+        hold = None
+        if self.hold is not None:
+            h = self.hold
+            hold = energy_values(h.model, h.target_energy, h.energy_scale, h.rate, h.max_accel,
+                                 h.compensate)
+            if hold is None:
+                return None
+        return bias_start_law(self.model, self.unbiased, self.bias, self.ramp_time,
+                              self.release_time, self.release_energy, hold)
 
     def to_dict(self) -> dict[str, Any]:
         """The law's name and parameters as plain JSON data.

@@ -46,7 +46,7 @@ bound to 8,380 turns.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -64,6 +64,9 @@ from magfin.dynamics.equilibria import EquilibriumAnalysis
 from magfin.dynamics.orbit_loss import holding_accel, orbit_energy
 from magfin.physics.energetics import energy, potential, scalar_potential
 from magfin.physics.model import Model, determinant
+
+if TYPE_CHECKING:
+    from magfin.integrate.closed_loop_laws import KernelLaw
 
 FloatArray = NDArray[np.float64]
 
@@ -229,6 +232,21 @@ class EnergyPump:
             Empty.
         """
         return np.zeros(0)
+
+    def kernel_law(self) -> KernelLaw | None:
+        """This law encoded for the compiled closed loop (:mod:`magfin.integrate.closed_loop`),
+        the same numbers as :meth:`output` and :meth:`state_derivative` (its limit included).
+
+        Returns
+        -------
+        KernelLaw or None
+            The law's code and parameter vector; None when the controller's model is not
+            the power law.
+        """
+        from magfin.integrate.closed_loop_laws import energy_law
+
+        return energy_law(self.model, self.target_energy, self.energy_scale, self.rate,
+                          self.max_accel, self.compensate)
 
     def to_dict(self) -> dict[str, Any]:
         """The law's name and parameters as plain JSON data.

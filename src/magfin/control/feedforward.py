@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +44,9 @@ from magfin.control.protocol import ScalarLaw
 from magfin.control.reference import Reference
 from magfin.physics.model import Model, acceleration, force, scalar_acceleration
 from magfin.physics.scalar_rhs import force_scalar
+
+if TYPE_CHECKING:
+    from magfin.integrate.closed_loop_laws import KernelLaw
 
 FloatArray = NDArray[np.float64]
 
@@ -260,6 +263,22 @@ class Feedforward:
             [1/omega] (s), per unit A.
         """
         return np.array([1.0 / omega])
+
+    def kernel_law(self) -> KernelLaw | None:
+        """This law encoded for the compiled closed loop (:mod:`magfin.integrate.closed_loop`),
+        the same numbers as :meth:`output` and :meth:`state_derivative`.
+
+        Returns
+        -------
+        KernelLaw or None
+            The law's code and parameter vector; None when the controller's model is not
+            the power law.
+        """
+        from magfin.integrate.closed_loop_laws import feedforward_law
+
+        r, g = self.reference, self.gains
+        return feedforward_law(r.center, r.amplitude, r.omega, r.phase, g.kp, g.ki, g.kd,
+                               self.model)
 
     def to_dict(self) -> dict[str, Any]:
         """The law's name and parameters as plain JSON data.

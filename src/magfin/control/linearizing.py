@@ -22,7 +22,7 @@ steady amplitude is 0.55 % short.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,6 +31,9 @@ from magfin.control.feedforward import model_acceleration, reference_acceleratio
 from magfin.control.reference import Reference
 from magfin.core.errors import check_finite
 from magfin.physics.model import Model
+
+if TYPE_CHECKING:
+    from magfin.integrate.closed_loop_laws import KernelLaw
 
 FloatArray = NDArray[np.float64]
 
@@ -185,6 +188,21 @@ class Linearizing:
             Empty.
         """
         return np.zeros(0)
+
+    def kernel_law(self) -> KernelLaw | None:
+        """This law encoded for the compiled closed loop (:mod:`magfin.integrate.closed_loop`),
+        the same numbers as :meth:`output` and :meth:`state_derivative`.
+
+        Returns
+        -------
+        KernelLaw or None
+            The law's code and parameter vector; None when the controller's model is not
+            the power law.
+        """
+        from magfin.integrate.closed_loop_laws import linearizing_law
+
+        r, g = self.reference, self.linear_gains
+        return linearizing_law(r.center, r.amplitude, r.omega, r.phase, g.kp, g.kd, self.model)
 
     def to_dict(self) -> dict[str, Any]:
         """The law's name and parameters as plain JSON data.

@@ -7,7 +7,11 @@ so the controlled equation is the paper's (section "Actuation and Control"), per
     x' = v,   v' = F(x) - gamma v + F_c(t, x, v, z),   z' = controller.state_derivative(...)
 
 The loop is integrated with DOP853 at rtol 1e-10 (absolute tolerances scaled by A), stopping at
-contact with a magnet; a failed solve is an error, never a short record.
+contact with a magnet; a failed solve is an error, never a short record. When the plant is a
+power-law model and the controller encodes its law (``kernel_law()``,
+:class:`~magfin.control.protocol.HasKernelLaw`), the same DOP853 runs compiled
+(:mod:`magfin.integrate.closed_loop`, ~20x cheaper, the same numbers to rounding); otherwise
+scipy's ``solve_ivp`` integrates :func:`closed_loop_rhs`.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from numpy.typing import NDArray
 from magfin.control.defaults import LawDefaults, pid_gains
 from magfin.control.metrics import ControlMetrics, control_metrics, last_window
 from magfin.control.pid import PID, PIDGains
-from magfin.control.protocol import Controller, HasScalarLaw, HasStateScales
+from magfin.control.protocol import Controller, HasKernelLaw, HasScalarLaw, HasStateScales
 from magfin.control.reference import Reference, natural_reference
 from magfin.core.errors import MagfinError, check_finite
 from magfin.dynamics.equilibria import analyse
@@ -33,7 +37,7 @@ from magfin.dynamics.simulate import (
     contact_events,
     integrate,
 )
-from magfin.physics.contact import Contact
+from magfin.physics.contact import Contact, contact_positions
 from magfin.physics.model import Model, rhs, scalar_acceleration
 
 FloatArray = NDArray[np.float64]
@@ -184,7 +188,7 @@ def run_control(model: Model, controller: Controller, reference: Reference, x0: 
                 mass: float, v0: float = 0.0, t_end: float | None = None,
                 periods: float = 10.0, last_periods: int = 3, samples_per_period: int = 400,
                 settle_fraction: float = 0.02, contact_distance: Contact = DEFAULT_CONTACT,
-                rtol: float = 1e-10) -> ControlRun:
+                rtol: float = 1e-10, kernel: bool = True) -> ControlRun:
     """Integrate the fin under ``controller`` from (x0, v0) and measure how it tracks ``reference``.
 
     Parameters
@@ -213,6 +217,9 @@ def run_control(model: Model, controller: Controller, reference: Reference, x0: 
         Center-to-center distance (m) at which the fin touches a magnet; the run stops there.
     rtol : float
         DOP853 relative tolerance (absolute tolerances scale with A).
+    kernel : bool
+        Integrate with the compiled DOP853 when :func:`kernel_law` encodes the loop (True), or
+        always with scipy's (False: the reference the kernel is tested against).
 
     Returns
     -------
@@ -230,10 +237,46 @@ def run_control(model: Model, controller: Controller, reference: Reference, x0: 
     # states' own sizes
     atol = rtol * np.concatenate([[amplitude, amplitude * omega],
                                   internal_scales(controller, amplitude, omega)])
-    sol = integrate(closed_loop_rhs(model, controller, scalar=True),
-                    np.concatenate([[x0, v0], z0]), t_end, t_eval=te, rtol=rtol, atol=atol,
-                    events=list(contact_events(model, contact_distance)))
+    y0 = np.concatenate([[x0, v0], z0])
+    law = kernel_law(model, controller) if kernel else None
+    sol: Any
+    if law is not None:
+        from magfin.integrate.closed_loop import integrate_closed_loop  # numba, on first use
+
+        sol = integrate_closed_loop(model, law, y0, t_end, t_eval=te, rtol=rtol, atol=atol,
+                                    contact=contact_positions(model, contact_distance))
+    else:
+        sol = integrate(closed_loop_rhs(model, controller, scalar=True), y0, t_end, t_eval=te,
+                        rtol=rtol, atol=atol, events=list(contact_events(model, contact_distance)))
     return assemble_run(sol, controller, reference, mass, last_periods, settle_fraction)
+
+
+def kernel_law(model: Model, controller: Controller) -> Any:
+    """The law of ``controller`` for the compiled closed loop on the plant ``model``, or None when
+    the loop must go through scipy: a plant with a term the kernel does not integrate (a force
+    law other than the power law, :func:`magfin.integrate.closed_loop.qualifies`), or a
+    controller that does not encode its law (no ``kernel_law()``, or it returns None).
+
+    Parameters
+    ----------
+    model : Model
+        The plant.
+    controller : Controller
+        The law.
+
+    Returns
+    -------
+    KernelLaw or None
+        :class:`magfin.integrate.closed_loop_laws.KernelLaw`.
+    """
+    if not isinstance(controller, HasKernelLaw) or not model.is_power_law:
+        return None
+    from magfin.integrate.closed_loop import qualifies
+
+    law = controller.kernel_law()
+    if law is None or not qualifies(model) or law.n_states != controller.n_states:
+        return None
+    return law
 
 
 def assemble_run(sol: Any, controller: Controller, reference: Reference, mass: float,
@@ -243,8 +286,10 @@ def assemble_run(sol: Any, controller: Controller, reference: Reference, mass: f
     Parameters
     ----------
     sol : Any
-        scipy's ``solve_ivp`` result: ``t`` (s), ``y`` rows x (m), v (m/s) and the controller's
-        internal states, ``t_events``/``y_events`` of the contact events, ``nfev``.
+        scipy's ``solve_ivp`` result or the kernel's
+        :class:`~magfin.integrate.closed_loop.ClosedLoopSolution`: ``t`` (s), ``y`` rows x (m),
+        v (m/s) and the controller's internal states, ``t_events``/``y_events`` of the contact
+        events, ``nfev``.
     controller, reference, mass, last_periods, settle_fraction
         As :func:`run_control` (kg, -, fraction of A).
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,6 +39,9 @@ from numpy.typing import NDArray
 from magfin.control.protocol import ScalarLaw
 from magfin.control.reference import Reference
 from magfin.core.errors import check_finite
+
+if TYPE_CHECKING:
+    from magfin.integrate.closed_loop_laws import KernelLaw
 
 FloatArray = NDArray[np.float64]
 
@@ -193,6 +196,20 @@ class PID:
             e = center + amplitude * cos(s) - x
             return kp * e + kd * (rate * sin(s) - v) + ki * z[0], [e]
         return law
+
+    def kernel_law(self) -> KernelLaw | None:
+        """This law encoded for the compiled closed loop (:mod:`magfin.integrate.closed_loop`),
+        the same numbers as :meth:`output` and :meth:`state_derivative`.
+
+        Returns
+        -------
+        KernelLaw or None
+            The law's code and parameter vector.
+        """
+        from magfin.integrate.closed_loop_laws import pid_law
+
+        r, g = self.reference, self.gains
+        return pid_law(r.center, r.amplitude, r.omega, r.phase, g.kp, g.ki, g.kd)
 
     def to_dict(self) -> dict[str, Any]:
         """The law's name and parameters as plain JSON data.

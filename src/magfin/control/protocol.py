@@ -11,7 +11,10 @@ Optional capabilities are protocols of their own, checked with ``isinstance``:
 derivative at one state in plain floats, which the closed loop's inner loop then calls instead of
 the vectorised ``output`` and ``state_derivative``, :func:`magfin.control.loop.closed_loop_rhs`;
 it must compute the same numbers) and :class:`HasStateScales` (``state_scales(A, omega)``, the
-internal states' sizes for the integrator's tolerances).
+internal states' sizes for the integrator's tolerances) and :class:`HasKernelLaw` (``kernel_law()``,
+the law encoded for the compiled closed loop of :mod:`magfin.integrate.closed_loop`, which
+:func:`magfin.control.loop.run_control` then integrates instead of scipy; it must compute the same
+numbers).
 """
 
 from __future__ import annotations
@@ -146,5 +149,21 @@ class HasStateScales(Protocol):
         -------
         ndarray, shape (n_states,)
             Per unit A, in the units of each state per metre.
+        """
+        ...
+
+
+@runtime_checkable
+class HasKernelLaw(Protocol):
+    """The optional capability of a controller to encode its law for the compiled closed loop."""
+
+    def kernel_law(self) -> Any:
+        """The law as :class:`magfin.integrate.closed_loop_laws.KernelLaw` (its code and
+        parameter vector), the same numbers as ``output`` and ``state_derivative``; None when
+        it cannot be encoded (e.g. its model is not the power law).
+
+        Returns
+        -------
+        KernelLaw or None
         """
         ...
