@@ -1,9 +1,12 @@
-"""Wall time of a cold ``magfin reproduce`` on the paper's design, against the 60 s target.
+"""Wall time and CPU-seconds of a cold ``magfin reproduce`` on the paper's design, against the
+10 s target of issue 26, and where the time went, step by step, in both of its processes.
 
-Each run is a fresh interpreter (``python -m magfin reproduce``), so imports, font caches and
-everything else a user's first run pays are included. The baseline, measured in the same session,
-is a fresh interpreter that only imports magfin, numpy, scipy and matplotlib: the floor any
-command pays. The matplotlib font cache is left as it is (it is built once per machine).
+Each run is a fresh interpreter (``python -m magfin reproduce --no-cache``), so imports, font
+caches and everything else a user's first run pays are included (numba's cache is the one the
+install step filled). CPU-seconds are those of the command and every process it started. The
+baseline, measured in the same session, is a fresh interpreter that only imports magfin, numpy,
+scipy and matplotlib: the floor any command pays. The matplotlib font cache is left as it is
+(it is built once per machine).
 Run: .venv/bin/python benchmarks/bench_reproduce.py [REPEATS]
 """
 
@@ -11,44 +14,56 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-TARGET = 60.0  # s, the issue's "well under a minute, cold, on 2 cores"
+TARGET = 10.0  # s, issue 26: "reproduce cold in under 10 s wall on 2 cores"
 
 
-def timed(argv: list[str]) -> float:
+def timed(argv: list[str]) -> tuple[float, float]:
+    """(wall s, CPU-s of the command and its children)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                    env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main() -> None:
     repeats = int(sys.argv[1]) if len(sys.argv) > 1 else 2
     py = sys.executable
-    base = min(timed([py, "-c", "import magfin, numpy, scipy.integrate, matplotlib.pyplot"])
-               for _ in range(repeats))
+    base = min((timed([py, "-c", "import magfin, numpy, scipy.integrate, matplotlib.pyplot"])
+                for _ in range(repeats)), key=lambda r: r[0])
     runs = []
-    steps: dict[str, float] = {}
+    steps: dict[str, dict[str, float]] = {}
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "results"
-            runs.append(timed([py, "-m", "magfin", "reproduce", "--out", str(out)]))
-            steps = json.loads((out / "summary.json").read_text())["timings"]
-    best = min(runs)
+            runs.append(timed([py, "-m", "magfin", "reproduce", "--no-cache", "--out",
+                               str(out)]))
+            steps = json.loads((out / "summary.json").read_text())["cpu_seconds"]
+    best = min(runs, key=lambda r: r[0])
     print(f"cores available: {os.cpu_count()}")
-    print(f"baseline (fresh interpreter, imports only): {base:6.2f} s")
-    print(f"magfin reproduce, paper design, cold:        {best:6.2f} s "
-          f"(best of {repeats}: {', '.join(f'{r:.2f}' for r in runs)})")
-    print(f"ratio to baseline: {best / base:5.1f}x;  fraction of the {TARGET:g} s target: "
-          f"{best / TARGET:.2f}")
-    print("steps of the last run (s):")
-    for name, sec in sorted(steps.items(), key=lambda kv: -kv[1]):
-        print(f"  {sec:6.2f}  {name}")
+    print(f"baseline (fresh interpreter, imports only): {base[0]:6.2f} s wall, "
+          f"{base[1]:6.2f} CPU-s")
+    print(f"magfin reproduce --no-cache, paper design:  {best[0]:6.2f} s wall, {best[1]:6.2f} "
+          f"CPU-s (best of {repeats}: "
+          + ", ".join(f"{w:.2f} s / {c:.2f} CPU-s" for w, c in runs) + ")")
+    print(f"ratio to baseline: {best[0] / base[0]:5.1f}x wall; fraction of the {TARGET:g} s "
+          f"target: {best[0] / TARGET:.2f}")
+    print("steps of the last run: first process (CPU-s, wall s; for a worker's step the wall "
+          "is the wait), worker (CPU-s, wall s)")
+    for name, row in sorted(steps.items(), key=lambda kv: -(kv[1]["main_cpu"]
+                                                              + kv[1].get("worker_cpu", 0.0))):
+        worker = (f"   worker {row['worker_cpu']:6.2f} CPU-s {row['worker_wall']:6.2f} s"
+                  if "worker_cpu" in row else "")
+        print(f"  main {row['main_cpu']:6.2f} CPU-s {row['main_wall']:6.2f} s{worker}  {name}")
 
 
 if __name__ == "__main__":

@@ -57,9 +57,14 @@ def cheap_report(monkeypatch: pytest.MonkeyPatch, figures: int = 1) -> None:
     def empty(design: object) -> tuple[list[object], list[object], None]:
         return [], [], None
 
+    from magfin.paper import extensions, firmware_section, tolerance_section
+
     monkeypatch.setattr(report, "FIGURE_SPECS", report.FIGURE_SPECS[:figures])
-    monkeypatch.setattr(report, "start_control", lambda run: None)
+    monkeypatch.setattr(report, "start_control", lambda run, worker, **kw: None)
     monkeypatch.setattr(report, "dynamics_section", lambda run: None)
-    for name in ("fluid_section", "tolerance_section", "firmware_section"):
-        monkeypatch.setattr(report, name, empty)
+    # the sections of the design alone run in this process, so that they can be replaced
+    monkeypatch.setattr(report, "WORKER_INLINE", True)
+    monkeypatch.setattr(extensions, "fluid_section", empty)
+    monkeypatch.setattr(tolerance_section, "tolerance_section", empty)
+    monkeypatch.setattr(firmware_section, "firmware_section", empty)
 

@@ -3,6 +3,7 @@ restores what each step left, file for file; anything else computes again."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -163,3 +164,77 @@ def test_reproduce_of_a_changed_design_computes_again(tmp_path: Path, cache_on: 
     out = tmp_path / "two"
     assert run_cli(["reproduce", "--design", str(changed), "--out", str(out)]) == 0
     assert _summary(out)["cache"]["hits"] == []
+
+
+def _coil_electrics_changed() -> Any:
+    """The paper's design with another wire, driver and supply in the same coil window."""
+    d = paper_design()
+    coil = dataclasses.replace(d.coil.with_turns(400.0), current_limit=0.05, supply_voltage=12.0,
+                               resistivity=1.72e-8)
+    return d.replace(coil=coil)
+
+
+def test_a_step_that_ignores_the_coils_electrics_keeps_its_key() -> None:
+    from magfin.paper.report import COIL_ELECTRICS, IGNORES
+
+    one = SectionCache(design_to_toml(paper_design()), ignores=IGNORES)
+    two = SectionCache(design_to_toml(_coil_electrics_changed()), ignores=IGNORES)
+    for label in IGNORES:
+        assert one.key(label) == two.key(label), label
+    # the coil sizing reads them, and every step reads the coil's geometry
+    assert one.key("closed loop, coils and Fig. 6") != two.key("closed loop, coils and Fig. 6")
+    moved = paper_design().replace(coil=dataclasses.replace(paper_design().coil, offset=5e-4))
+    three = SectionCache(design_to_toml(moved), ignores=IGNORES)
+    assert all(one.key(label) != three.key(label) for label in IGNORES)
+    assert set(COIL_ELECTRICS) <= {f"coil.{k}" for k in paper_design().coil.to_dict()}
+
+
+def _records(design: Any, folder: Path, labels: list[str]) -> dict[str, Any]:
+    """What each step of ``labels`` leaves (files' bytes, blocks, figures' captions), computed
+    from scratch for ``design`` in this process."""
+    import pickle
+
+    from magfin.paper import report
+    from magfin.paper.remote_steps import SECTIONS, Worker
+
+    m = design.model()
+    folder.mkdir()
+    run = RunState(design, m, analyse(m.replace(gamma=0.0)), folder / "out")
+    run.folder.mkdir()
+    worker = Worker(folder / "staging", inline=True)
+    worker.sections([s for s in SECTIONS if s.label in labels], design)
+    steps = dict(report.report_steps(run, worker))
+    for label in labels:
+        steps[label]()
+    return {"files": {p.name: p.read_bytes() for p in sorted(run.folder.iterdir())},
+            "sections": pickle.dumps(run.sections), "figures": run.figures,
+            "says": run.figure_says, "notes": run.figure_notes,
+            "assumptions": pickle.dumps(run.assumptions)}
+
+
+def _comparable(name: str, data: bytes) -> bytes:
+    """An SVG without what matplotlib makes different on every save (its date, its random
+    element ids); any other file as it is."""
+    import re
+
+    if not name.endswith(".svg"):
+        return data
+    data = re.sub(rb"<dc:date>[^<]*</dc:date>", b"", data)
+    return re.sub(rb'(id="|#)[A-Za-z]?[0-9a-f]{8,}', rb"\1ID", data)
+
+
+def test_the_steps_that_ignore_the_coils_electrics_do_not_depend_on_them(
+        tmp_path: Path) -> None:
+    """The cache's partial keys (report.IGNORES) are only right if each such step leaves the
+    same files and report text for two designs that differ in the coil's electrics alone:
+    computed from scratch for both, byte for byte."""
+    from magfin.paper.report import IGNORES
+
+    labels = list(IGNORES)
+    one = _records(paper_design(), tmp_path / "one", labels)
+    two = _records(_coil_electrics_changed(), tmp_path / "two", labels)
+    assert one["files"].keys() == two["files"].keys() and len(one["files"]) > 10
+    for name in one["files"]:
+        assert _comparable(name, one["files"][name]) == _comparable(name, two["files"][name]), name
+    for key in ("sections", "figures", "says", "notes", "assumptions"):
+        assert one[key] == two[key], key

@@ -133,21 +133,13 @@ class KfInterpolant:
         hi = check_finite("hi", hi, unit="m")
         if not lo < hi:
             raise MagfinError("hi", hi, f"greater than lo = {lo} m")
-        n = 16
-        while True:
-            t = np.cos(np.pi * (np.arange(n + 1) + 0.5) / (n + 1))
-            vals = pair.force_per_ampere(0.5 * (lo + hi) + 0.5 * (hi - lo) * t)
-            coef = chebyshev.chebfit(t, vals, n)
-            scale = float(np.max(np.abs(vals)))
-            if np.max(np.abs(coef[-4:])) < tol * scale or n >= 1024:
-                break
-            n *= 2
-        cut = int(np.nonzero(np.abs(coef) >= tol * scale * 1e-3)[0].max()) + 1
-        coef = coef[:cut]
-        tt = np.linspace(-1, 1, 4 * cut + 1)
-        exact = pair.force_per_ampere(0.5 * (lo + hi) + 0.5 * (hi - lo) * tt)
-        err = float(np.max(np.abs(chebyshev.chebval(tt, coef) - exact)) / scale)
-        return cls(lo, hi, np.asarray(coef, dtype=float), err)
+        w = pair.winding
+        # k_f is N times the section mean of one loop's force (hardware.winding): the fit of one
+        # turn, scaled, is the fit of N (every test in it is relative), so a sizing that winds
+        # the same window with many turn counts fits it once
+        coef, err = _unit_fit(w.inner_radius, w.outer_radius, w.length, pair.magnet,
+                              pair.centres, lo, hi, tol)
+        return cls(lo, hi, w.n * coef, err)
 
     @functools.cached_property
     def _scalar_coef(self) -> tuple[float, ...]:
@@ -181,3 +173,31 @@ def _clenshaw(t: float, coef: tuple[float, ...]) -> float:
     for c in coef[:0:-1]:
         b1, b2 = c + two_t * b1 - b2, b1
     return coef[0] + t * b1 - b2
+
+
+@functools.lru_cache(maxsize=64)
+def _unit_fit(inner_radius: float, outer_radius: float, length: float, magnet: CylinderMagnet,
+              centres: tuple[float, float], lo: float, hi: float, tol: float
+              ) -> tuple[FloatArray, float]:
+    """Chebyshev coefficients (N/A per turn) and relative error of one turn's k_f on [lo, hi]
+    (:meth:`KfInterpolant.fit`); the array is read-only (it is shared between calls)."""
+    one = Winding(inner_radius=inner_radius, outer_radius=outer_radius, length=length, turns=1.0,
+                  wire_diameter=min(1e-4, outer_radius - inner_radius, length))
+    pair = CoilPair(one, magnet, centres)
+    n = 16
+    while True:
+        t = np.cos(np.pi * (np.arange(n + 1) + 0.5) / (n + 1))
+        vals = pair.force_per_ampere(0.5 * (lo + hi) + 0.5 * (hi - lo) * t)
+        coef = chebyshev.chebfit(t, vals, n)
+        scale = float(np.max(np.abs(vals)))
+        if np.max(np.abs(coef[-4:])) < tol * scale or n >= 1024:
+            break
+        n *= 2
+    cut = int(np.nonzero(np.abs(coef) >= tol * scale * 1e-3)[0].max()) + 1
+    coef = np.array(coef[:cut], dtype=np.float64)
+    tt = np.linspace(-1, 1, 4 * cut + 1)
+    exact = pair.force_per_ampere(0.5 * (lo + hi) + 0.5 * (hi - lo) * tt)
+    err = float(np.max(np.abs(chebyshev.chebval(tt, coef) - exact)) / scale)
+    coef.flags.writeable = False
+    out: FloatArray = coef
+    return out, err

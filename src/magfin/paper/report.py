@@ -16,6 +16,7 @@ orbit.
 from __future__ import annotations
 
 import dataclasses
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,10 +45,13 @@ from magfin.paper.document import (
     to_markdown,
 )
 from magfin.paper.narrative import figure_caption, number_tables, summary_items
+from magfin.paper.remote_steps import SECTIONS, RemoteSection, Timed, Worker, record_section
 from magfin.paper.report_figures import FIGURE_SPECS, figure_task, keep_figure
 from magfin.paper.run_state import RunState
 from magfin.paper.section_cache import SectionCache
 from magfin.paper.sections import (
+    CONTROL_STEP,
+    CONTROLLERS_STEP,
     DYNAMICS_FIGURES,
     backbone_section,
     check_reference_amplitude,
@@ -55,6 +59,7 @@ from magfin.paper.sections import (
     dynamics_section,
     figure_assumptions,
     start_control,
+    trackable,
 )
 from magfin.paper.tables import (
     Assumption,
@@ -88,74 +93,6 @@ def controllers_section(design: Design, table: Any) -> Section:
     from magfin.paper.extensions import controllers_section as section
 
     return section(design, table)
-
-
-def fluid_section(design: Design) -> Section:
-    """:func:`magfin.paper.extensions.fluid_section`.
-
-    Parameters
-    ----------
-    design : Design
-        The design.
-
-    Returns
-    -------
-    Section
-    """
-    from magfin.paper.extensions import fluid_section as section
-
-    return section(design)
-
-
-def laws_section(design: Design) -> Section:
-    """:func:`magfin.paper.extensions.laws_section`.
-
-    Parameters
-    ----------
-    design : Design
-        The design.
-
-    Returns
-    -------
-    Section
-    """
-    from magfin.paper.extensions import laws_section as section
-
-    return section(design)
-
-
-def tolerance_section(design: Design) -> Section:
-    """:func:`magfin.paper.tolerance_section.tolerance_section`.
-
-    Parameters
-    ----------
-    design : Design
-        The design.
-
-    Returns
-    -------
-    Section
-    """
-    from magfin.paper.tolerance_section import tolerance_section as section
-
-    return section(design)
-
-
-def firmware_section(design: Design) -> Section:
-    """:func:`magfin.paper.firmware_section.firmware_section`.
-
-    Parameters
-    ----------
-    design : Design
-        The design.
-
-    Returns
-    -------
-    Section
-    """
-    from magfin.paper.firmware_section import firmware_section as section
-
-    return section(design)
 
 
 def record(run: RunState, key: str, section: Section, *, stem: str, figure: str,
@@ -223,22 +160,45 @@ def _version() -> str:
     return magfin_version()
 
 
-#: The steps whose work runs in the second process (started only if one is not cached).
-CONTROL_STEP = "closed loop, coils and Fig. 6"
-CONTROLLERS_STEP = "controllers compared"
+#: The coil's electrical values (its geometry sets where the fin touches, which every dynamic
+#: figure reads): a step that sizes or drives no coil does not read them.
+COIL_ELECTRICS = tuple(f"coil.{k}" for k in ("turns", "wire_diameter", "resistivity",
+                                              "current_limit", "supply_voltage",
+                                              "packing_factor"))
+
+#: Per step, what of the design it does not read (:class:`~magfin.paper.section_cache.
+#: SectionCache`'s ``ignores``; tests/test_section_cache.py holds each to its step).
+IGNORES: dict[str, tuple[str, ...]] = {
+    **{f"Fig. {s.name[3:]}: {s.title}": COIL_ELECTRICS for s in FIGURE_SPECS
+       if s.name in ("fig2", "fig3", "fig4", "fig5")},
+    "backbone table": COIL_ELECTRICS,
+    "stability map and forced response": COIL_ELECTRICS,
+    "force laws": COIL_ELECTRICS,
+}
+
+#: Run the second process's steps in this one, one after another (tests that replace them).
+WORKER_INLINE = False
 
 #: The figures of the sections beyond the paper, in the report's order.
 EXTENSION_FIGURES = ("dipole_error", "controllers", "fluid", "tolerance")
 
 
-def _controllers(run: RunState, compared: Any) -> None:
+def _controllers(run: RunState, compared: Timed | None) -> None:
     """The controllers compared, from the worker's table; a design that cannot be tracked gets
     the section's note saying why (the worker was not started for it)."""
-    if compared is None and run.analysis.center is not None and run.amplitude_problem is None:
+    if compared is None and trackable(run):
         return  # no worker although the design can be tracked: runs were switched off
     record(run, "controllers",
-           controllers_section(run.design, None if compared is None else compared.get()),
+           controllers_section(run.design, None if compared is None else compared.value),
            stem="controllers", figure="controllers", what="controllers x damping ratios")
+
+
+def _remote(run: RunState, worker: Worker, spec: RemoteSection) -> None:
+    """Record a section the worker computed (see :mod:`magfin.paper.remote_steps`)."""
+    result = worker.get(spec.label)
+    assert result is not None  # submitted when not cached, and only then is this step run
+    record_section(run, spec, result, worker.staging)
+    run.worker_timings[spec.label] = (result.cpu, result.wall)
 
 
 def _status(run: RunState) -> None:
@@ -403,46 +363,28 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
     start = time.perf_counter()
     out = Path(out)
     model = design.model()
-    started = None
-    with report_folder(out, force=force, option="--out") as rf:
+    with report_folder(out, force=force, option="--out") as rf, \
+            tempfile.TemporaryDirectory(prefix="magfin-worker-") as staging:
         tmp = rf.folder
+        worker = Worker(Path(staging), inline=WORKER_INLINE)
         try:
             run = RunState(design, model, analyse(model.replace(gamma=0.0)), tmp,
                            reproduction=is_paper_design(design))
             check_reference_amplitude(run)
-            sections = SectionCache(design_to_toml(design), enabled=cache)
-            if not (sections.has(CONTROL_STEP) and sections.has(CONTROLLERS_STEP)):
-                started = start_control(run)
-            pending = None if started is None else started[1]
-            compared = None if started is None else started[2]
-            steps: list[tuple[str, Callable[[], Any]]] = [
-                ("Table 1 and fixed points", lambda: _tables(run)),
-                *[(f"Fig. {s.name[3:]}: {s.title}",
-                   lambda s=s: keep_figure(run, s, figure_task(design, s, run.analysis)))
-                  for s in FIGURE_SPECS if s.name != "fig6"],
-                ("backbone table", lambda: backbone_section(run)),
-                ("stability map and forced response", lambda: dynamics_section(run)),
-                (CONTROL_STEP, lambda: control_section(run, pending)),
-                ("force laws", lambda: record(
-                    run, "force_laws", laws_section(design), stem="force_laws",
-                    figure="dipole_error", what="the design under both force laws")),
-                (CONTROLLERS_STEP, lambda: _controllers(run, compared)),
-                ("fin in water", lambda: record(
-                    run, "fluid", fluid_section(design), stem="fluid", figure="fluid",
-                    what="the fin in water beside the paper's stand-in")),
-                ("tolerances", lambda: record(
-                    run, "tolerance", tolerance_section(design), stem="tolerance",
-                    figure="tolerance", what="the design under manufacturing spreads")),
-                ("controller as firmware", lambda: record(
-                    run, "firmware", firmware_section(design), stem="firmware",
-                    figure="firmware", what="the law as C at 1 kHz against the continuous law")),
-                ("assumptions", lambda: _assumptions(run)),
-            ]
+            sections = SectionCache(design_to_toml(design), enabled=cache, ignores=IGNORES)
+            # what the cache does not hold goes to the second process first, so that it runs
+            # while this one draws the paper's figures
+            start_control(run, worker, table=not sections.has(CONTROL_STEP),
+                          compared=not sections.has(CONTROLLERS_STEP))
+            worker.sections([s for s in SECTIONS if not sections.has(s.label)], design)
+
+            steps = report_steps(run, worker)
             for i, (label, fn) in enumerate(steps):
                 report_progress(progress, i, len(steps) + 1, label)
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 sections.run(label, run, fn)
                 run.timings[label] = time.perf_counter() - t0
+                run.cpu_timings[label] = time.process_time() - c0
             report_progress(progress, len(steps), len(steps) + 1, "report")
             _status(run)
             keys = _key_numbers(run)
@@ -460,16 +402,64 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
                                      tuple(run.notices), seconds)
             rf.write(SUMMARY, to_json({"magfin": _version(), "design": design.name,
                                        **result.to_dict(), "timings": run.timings,
+                                       "cpu_seconds": _cpu_seconds(run),
                                        "cache": {"enabled": cache, "hits": sections.hits,
                                                  "misses": sections.misses}}))
             sections.prune()
         except BaseException:
-            if started is not None:
-                started[0].terminate()
+            worker.terminate()
             raise
         finally:
-            if started is not None:
-                started[0].close()
-                started[0].join()
+            worker.close()
     return result
+
+
+def report_steps(run: RunState, worker: Worker) -> list[tuple[str, Callable[[], Any]]]:
+    """The steps of a reproduction, in order: (label, what runs it). A step of the second
+    process collects what ``worker`` was given (:func:`start_control`,
+    :meth:`Worker.sections`).
+
+    Parameters
+    ----------
+    run : RunState
+        The running report.
+    worker : Worker
+        Its second process.
+
+    Returns
+    -------
+    list of (str, callable)
+    """
+    design = run.design
+
+    def controlled(label: str) -> Timed | None:
+        result = worker.get(label)
+        if result is not None:
+            run.worker_timings[label] = (result.cpu, result.wall)
+        return result
+
+    return [
+        ("Table 1 and fixed points", lambda: _tables(run)),
+        *[(f"Fig. {s.name[3:]}: {s.title}",
+           lambda s=s: keep_figure(run, s, figure_task(design, s, run.analysis)))
+          for s in FIGURE_SPECS if s.name != "fig6"],
+        ("backbone table", lambda: backbone_section(run)),
+        ("stability map and forced response", lambda: dynamics_section(run)),
+        (CONTROL_STEP, lambda: control_section(run, controlled(CONTROL_STEP))),
+        (CONTROLLERS_STEP, lambda: _controllers(run, controlled(CONTROLLERS_STEP))),
+        *[(s.label, lambda s=s: _remote(run, worker, s)) for s in SECTIONS],
+        ("assumptions", lambda: _assumptions(run)),
+    ]
+
+
+def _cpu_seconds(run: RunState) -> dict[str, dict[str, float]]:
+    """Per step, the CPU-seconds and wall time in the first process ("main": for a step of
+    the worker, the wait for it) and, for a step the worker computed, in the worker."""
+    out: dict[str, dict[str, float]] = {}
+    for label, wall in run.timings.items():
+        row = {"main_cpu": run.cpu_timings.get(label, 0.0), "main_wall": wall}
+        if label in run.worker_timings:
+            row["worker_cpu"], row["worker_wall"] = run.worker_timings[label]
+        out[label] = row
+    return out
 

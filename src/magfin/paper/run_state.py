@@ -44,7 +44,11 @@ class RunState:
     figure_notes : dict of str to str
         What a figure does differently on this design (e.g. adapted amplitudes), by name.
     timings : dict of str to float
-        Seconds per step.
+        Seconds per step (wall, s).
+    cpu_timings : dict of str to float
+        CPU-seconds per step in this process (s).
+    worker_timings : dict of str to (float, float)
+        For the steps the second process computed: its CPU-seconds and wall time (s).
     reproduction : bool
         Whether the design is the paper's (a reproduction) or another (a design report).
     figure_says : dict of str to str
@@ -65,6 +69,8 @@ class RunState:
     amplitude_problem: str | None = None
     figure_notes: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    cpu_timings: dict[str, float] = field(default_factory=dict)
+    worker_timings: dict[str, tuple[float, float]] = field(default_factory=dict)
     reproduction: bool = True
     figure_says: dict[str, str] = field(default_factory=dict)
 

@@ -10,9 +10,14 @@ kept: the files it wrote into the report folder (bytes) and what it added to the
 (:class:`~magfin.paper.run_state.RunState`: its blocks, figures, notices, assumptions, turns).
 
 A hit restores exactly that, so the report is the same file for file (``report.md`` differs only
-in the timings it states). A changed design, option or magfin recomputes every step: a step's
-results depend on the whole design through the model, and a partial key that missed a
-dependency would serve a wrong number silently, so none is attempted.
+in the timings it states). A changed option or magfin recomputes every step; a changed design
+recomputes every step that reads what changed. A step's key leaves out only the design's tables
+the step is declared not to read (``ignores``: e.g. the paper's Figs. 2-5 do not read the coil's
+electrics, so a new wire or driver recomputes the coil sizing and the closed loop, not the phase
+portraits; the coil's geometry stays in every key, since it sets where the fin touches), and
+tests/test_section_cache.py holds each declaration to the step by running it on two designs
+that differ there: a partial key that missed a dependency would serve a wrong number
+silently.
 
 Where: ``$MAGFIN_CACHE_DIR``, else ``$XDG_CACHE_HOME/magfin``, else ``~/.cache/magfin``; the
 entries of the least recently used designs beyond :data:`MAX_ENTRIES` are removed. An entry that
@@ -24,8 +29,11 @@ set to anything.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import pickle
+import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -137,15 +145,47 @@ class SectionCache:
         Use the cache (``MAGFIN_NO_CACHE`` turns it off too).
     root : Path or None
         Where the entries live; None: :func:`cache_root`.
+    ignores : mapping of str to tuple of str
+        Per step, the design's values it does not read, as TOML tables or ``table.key`` (e.g.
+        ``"coil.current_limit"``): they are left out of its key, so that a design that changed
+        only there restores the step.
+        tests/test_section_cache.py holds each declaration to the step (the step gives the
+        same record on two designs that differ there).
     """
 
     def __init__(self, design_toml: str, *, enabled: bool = True,
-                 root: Path | None = None) -> None:
+                 root: Path | None = None,
+                 ignores: Mapping[str, tuple[str, ...]] | None = None) -> None:
         self.enabled = enabled and not os.environ.get("MAGFIN_NO_CACHE")
         self.root = cache_root() if root is None else root
         self.design_toml = design_toml
+        self.ignores = dict(ignores or {})
+        self._parts = tomllib.loads(design_toml)
         self.hits: list[str] = []
         self.misses: list[str] = []
+
+    def design_key(self, label: str) -> str:
+        """The part of step ``label``'s key that comes from the design: its TOML, or, for a step
+        that ignores some of the design's tables, the rest of it as canonical JSON.
+
+        Parameters
+        ----------
+        label : str
+            The step's name.
+
+        Returns
+        -------
+        str
+        """
+        ignored = self.ignores.get(label, ())
+        if not ignored:
+            return self.design_toml
+        kept = {k: v for k, v in self._parts.items() if k not in ignored}
+        for name in ignored:
+            table, _, key = name.partition(".")
+            if key and isinstance(kept.get(table), dict):
+                kept[table] = {k: v for k, v in kept[table].items() if k != key}
+        return json.dumps(kept, sort_keys=True) + "\0ignores " + ",".join(sorted(ignored))
 
     def key(self, label: str) -> str:
         """The entry's key for step ``label``.
@@ -162,7 +202,7 @@ class SectionCache:
         """
         h = hashlib.sha256()
         for part in (str(_FORMAT), __version__, source_digest() if self.enabled else "", label,
-                     self.design_toml):
+                     self.design_key(label)):
             h.update(part.encode())
             h.update(b"\0")
         return h.hexdigest()

@@ -9,9 +9,6 @@ from __future__ import annotations
 
 import inspect
 import math
-import multiprocessing
-import os
-from multiprocessing.pool import AsyncResult, Pool
 from typing import Any
 
 import numpy as np
@@ -19,10 +16,10 @@ import numpy as np
 from magfin.control import DEFAULT_AMPLITUDE, DEFAULT_GAINS, PAPER_STARTS, check_amplitude
 from magfin.control.defaults import pid_gains
 from magfin.core.errors import MagfinError
-from magfin.core.workers import die_with_parent
 from magfin.design import Design
 from magfin.paper.document import Block, FigureBlock, Heading, Para, TableBlock
 from magfin.paper.figures import write_figure
+from magfin.paper.remote_steps import Timed, Worker
 from magfin.paper.run_state import RunState
 from magfin.paper.tables import (
     PAPER_DAMPING_RATIOS,
@@ -30,7 +27,11 @@ from magfin.paper.tables import (
     Assumption,
     to_json,
 )
-from magfin.studies.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable, turns_versus_damping
+from magfin.studies.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable
+
+#: The steps whose closed-loop runs go to the second process.
+CONTROL_STEP = "closed loop, coils and Fig. 6"
+CONTROLLERS_STEP = "controllers compared"
 
 #: Where the report's digest of the backbone table samples it, as fractions of the distance to
 #: the separatrix (the CSV holds every point).
@@ -61,14 +62,9 @@ def check_reference_amplitude(run: RunState) -> None:
             "closed-loop metrics and the coil sizing are left out.")
 
 
-def start_control(run: RunState) -> tuple[Pool, AsyncResult[SolenoidTable],
-                                          AsyncResult[Any]] | None:
-    """Start the closed-loop runs in a second process, or None if the design cannot be tracked:
-    the PID runs and coil sizing, then the controllers compared.
-
-    They take about as long as all the figures together, so they run meanwhile. "spawn" starts
-    a clean interpreter (no fork of a process that runs threads, such as the progress display).
-    The caller closes (or terminates) the pool.
+def trackable(run: RunState) -> bool:
+    """Whether the closed loop runs on this design: it has a center and magfin's reference
+    amplitude fits inside its well (else the sections that need it say why they are left out).
 
     Parameters
     ----------
@@ -77,30 +73,47 @@ def start_control(run: RunState) -> tuple[Pool, AsyncResult[SolenoidTable],
 
     Returns
     -------
-    (Pool, AsyncResult, AsyncResult) or None
-        The pool and the pending solenoid table and controller comparison.
+    bool
     """
-    from magfin.paper.extensions import controller_table
-
-    if run.analysis.center is None or run.amplitude_problem is not None:
-        return None
-    pool = multiprocessing.get_context("spawn").Pool(1, initializer=die_with_parent,
-                                                     initargs=(os.getpid(),))
-    return (pool, pool.apply_async(turns_versus_damping, (run.design, DEFAULT_AMPLITUDE)),
-            pool.apply_async(controller_table, (run.design,)))
+    return run.analysis.center is not None and run.amplitude_problem is None
 
 
-def control_section(run: RunState, pending: AsyncResult[SolenoidTable] | None) -> None:
-    """Closed loop at the solenoid table's damping ratios: metrics, coil sizing and Fig. 6.
-
-    ``pending`` is :func:`start_control`'s result (None when the design cannot be tracked).
+def start_control(run: RunState, worker: Worker, *, table: bool = True,
+                  compared: bool = True) -> None:
+    """Submit the closed-loop runs to the report's second process (if the design can be
+    tracked): the PID runs and coil sizing (``table``), then the controllers compared
+    (``compared``). They run while the first process draws the figures.
 
     Parameters
     ----------
     run : RunState
         The running report.
-    pending : AsyncResult of SolenoidTable or None
-        :func:`start_control`'s solenoid table.
+    worker : Worker
+        The report's second process.
+    table, compared : bool
+        Which of the two to submit (one the section cache holds is not).
+    """
+    if not trackable(run):
+        return
+    if table:
+        worker.call(CONTROL_STEP, "magfin.studies.solenoid:turns_versus_damping", run.design,
+                    DEFAULT_AMPLITUDE)
+    if compared:
+        worker.call(CONTROLLERS_STEP, "magfin.paper.extensions:controller_table", run.design)
+
+
+def control_section(run: RunState, pending: Timed | None) -> None:
+    """Closed loop at the solenoid table's damping ratios: metrics, coil sizing and Fig. 6.
+
+    ``pending`` is the worker's table (None when the design cannot be tracked).
+
+    Parameters
+    ----------
+    run : RunState
+        The running report.
+    pending : Timed or None
+        The worker's :class:`~magfin.studies.solenoid.SolenoidTable` (see
+        :func:`start_control`).
     """
     try:  # the paper's tuning, time-scaled to this plant
         gains = pid_gains(run.model.conservative())
@@ -128,7 +141,7 @@ def control_section(run: RunState, pending: AsyncResult[SolenoidTable] | None) -
             f"the reference amplitude A = {1e3 * DEFAULT_AMPLITUDE:g} mm lies beyond this "
             "design's bounded orbits")
         return
-    table = pending.get()
+    table = pending.value
     runs = table.rows[0].runs
     run.assumptions.append(Assumption("duration of each closed-loop run",
                                       f"{runs[0].t[-1]:.4g} s "

@@ -1,0 +1,268 @@
+"""The report's steps that run in a second process while the first draws the paper's figures.
+
+A reproduction has two kinds of step: those that build on the running report's state (Table 1,
+Figs. 1-5, the backbone, the stability map) and those that are a function of the design alone
+(the closed-loop runs and the coil sizing, the controllers compared, the force laws, the fin in
+water, the tolerances, the controller as firmware). The second kind runs in one worker process
+("spawn": a clean interpreter), which computes each section, draws its figure into a staging
+folder and returns the section's blocks and rows; the first process, when it reaches the step,
+moves the files into the report and records the rest. The worker is started only for the steps
+that the section cache (:mod:`magfin.paper.section_cache`) does not already hold.
+
+Each worker result carries the CPU-seconds and wall time the worker spent on it, so that the
+report's timings say where the time went in both processes.
+"""
+
+from __future__ import annotations
+
+import importlib
+import multiprocessing
+import os
+import shutil
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from multiprocessing.pool import AsyncResult, Pool
+from pathlib import Path
+from typing import Any
+
+from magfin.core.workers import die_with_parent
+from magfin.design import Design
+from magfin.paper.run_state import RunState
+
+
+@dataclass(frozen=True)
+class RemoteSection:
+    """A report section that is a function of the design alone.
+
+    Parameters
+    ----------
+    label : str
+        The step's name (its section-cache key and its entry in the timings).
+    key : str
+        The section's key in ``RunState.sections``.
+    function : str
+        ``"module:name"`` of ``section(design) -> (blocks, rows, figure or None)``.
+    stem : str
+        File stem of its rows.
+    figure : str
+        File stem of its figure.
+    what : str
+        What its files hold, for the report's file list.
+    """
+
+    label: str
+    key: str
+    function: str
+    stem: str
+    figure: str
+    what: str
+
+
+#: The sections of the design alone, in the order the worker computes them.
+SECTIONS = (
+    RemoteSection("force laws", "force_laws", "magfin.paper.extensions:laws_section",
+                  "force_laws", "dipole_error", "the design under both force laws"),
+    RemoteSection("fin in water", "fluid", "magfin.paper.extensions:fluid_section", "fluid",
+                  "fluid", "the fin in water beside the paper's stand-in"),
+    RemoteSection("tolerances", "tolerance", "magfin.paper.tolerance_section:tolerance_section",
+                  "tolerance", "tolerance", "the design under manufacturing spreads"),
+    RemoteSection("controller as firmware", "firmware",
+                  "magfin.paper.firmware_section:firmware_section", "firmware", "firmware",
+                  "the law as C at 1 kHz against the continuous law"),
+)
+
+
+@dataclass(frozen=True)
+class Timed:
+    """A worker's result with the time it took there.
+
+    Parameters
+    ----------
+    value : Any
+        The result.
+    cpu : float, s
+        CPU-seconds of the worker process spent on it (s).
+    wall : float, s
+        Its wall time in the worker (s).
+    """
+
+    value: Any
+    cpu: float
+    wall: float
+
+
+def timed_call(function: str, *args: Any) -> Timed:
+    """Call ``module:name`` with ``args`` and time it (in the worker).
+
+    Parameters
+    ----------
+    function : str
+        ``"module:name"``.
+    *args : Any
+        Its arguments (picklable).
+
+    Returns
+    -------
+    Timed
+    """
+    mod, name = function.split(":")
+    fn = getattr(importlib.import_module(mod), name)
+    c0, w0 = time.process_time(), time.perf_counter()
+    value = fn(*args)
+    return Timed(value, time.process_time() - c0, time.perf_counter() - w0)
+
+
+def section_files(spec: RemoteSection, design: Design, staging: str) -> Timed:
+    """Compute ``spec``'s section of ``design`` and draw its figure into ``staging`` (in the
+    worker).
+
+    Parameters
+    ----------
+    spec : RemoteSection
+        The section.
+    design : Design
+        The design.
+    staging : str
+        Folder the figure's files are written into.
+
+    Returns
+    -------
+    Timed
+        value: (blocks, rows, file names written into ``staging``).
+    """
+    def compute() -> tuple[Any, Any, list[str]]:
+        mod, name = spec.function.split(":")
+        blocks, rows, fig = getattr(importlib.import_module(mod), name)(design)
+        names: list[str] = []
+        if fig is not None:
+            from magfin.paper.figures import write_figure
+
+            folder = Path(staging) / spec.label.replace(" ", "_")
+            names = [p.name for p in write_figure(fig, folder, spec.figure)]
+        return blocks, rows, names
+
+    c0, w0 = time.process_time(), time.perf_counter()
+    value = compute()
+    return Timed(value, time.process_time() - c0, time.perf_counter() - w0)
+
+
+def record_section(run: RunState, spec: RemoteSection, result: Timed, staging: Path) -> None:
+    """Put a worker's section into the running report: its rows as tables, its figure's files
+    moved from ``staging`` into the report folder, its blocks.
+
+    Parameters
+    ----------
+    run : RunState
+        The running report.
+    spec : RemoteSection
+        The section.
+    result : Timed
+        :func:`section_files`'s result.
+    staging : Path
+        The staging folder the worker drew into.
+    """
+    blocks, rows, names = result.value
+    if rows:
+        run.table(spec.stem, rows, spec.what)
+    folder = staging / spec.label.replace(" ", "_")
+    for name in names:
+        shutil.move(str(folder / name), str(Path(run.folder) / name))
+        run.files[name] = spec.what + f" ({Path(name).suffix[1:].upper()})"
+    if names:
+        run.figures[spec.figure] = None
+    run.sections[spec.key] = blocks
+
+
+@dataclass
+class _Deferred:
+    """A call an inline worker makes when its result is asked for."""
+
+    function: Callable[..., Timed]
+    args: tuple[Any, ...]
+
+    def get(self) -> Timed:
+        return self.function(*self.args)
+
+
+class Worker:
+    """The second process: submit calls, collect their results in any order.
+
+    Parameters
+    ----------
+    staging : Path
+        Folder the worker draws figures into.
+    inline : bool
+        Start no process: each call runs in this one when its result is asked for (for a
+        caller that cannot spawn, and for tests that replace a section's function).
+    """
+
+    def __init__(self, staging: Path, *, inline: bool = False) -> None:
+        self.staging = staging
+        self.inline = inline
+        self._pool: Pool | None = None
+        self.pending: dict[str, AsyncResult[Timed] | _Deferred] = {}
+
+    def _start(self) -> Pool:
+        if self._pool is None:
+            self._pool = multiprocessing.get_context("spawn").Pool(
+                1, initializer=die_with_parent, initargs=(os.getpid(),))
+        return self._pool
+
+    def call(self, label: str, function: str, *args: Any) -> None:
+        """Submit ``function(*args)`` under ``label`` (see :func:`timed_call`).
+
+        Parameters
+        ----------
+        label : str
+            The step it is for.
+        function : str
+            ``"module:name"``.
+        *args : Any
+            Its arguments.
+        """
+        if self.inline:
+            self.pending[label] = _Deferred(timed_call, (function, *args))
+        else:
+            self.pending[label] = self._start().apply_async(timed_call, (function, *args))
+
+    def sections(self, specs: Sequence[RemoteSection], design: Design) -> None:
+        """Submit the sections ``specs`` of ``design``.
+
+        Parameters
+        ----------
+        specs : sequence of RemoteSection
+            The sections to compute.
+        design : Design
+            The design.
+        """
+        for spec in specs:
+            args = (spec, design, str(self.staging))
+            self.pending[spec.label] = (_Deferred(section_files, args) if self.inline else
+                                        self._start().apply_async(section_files, args))
+
+    def get(self, label: str) -> Timed | None:
+        """The result submitted under ``label`` (waiting for it), or None if none was.
+
+        Parameters
+        ----------
+        label : str
+            The step.
+
+        Returns
+        -------
+        Timed or None
+        """
+        pending = self.pending.get(label)
+        return None if pending is None else pending.get()
+
+    def terminate(self) -> None:
+        """Stop the worker at once (a failed or interrupted run)."""
+        if self._pool is not None:
+            self._pool.terminate()
+
+    def close(self) -> None:
+        """Let the worker finish and wait for it."""
+        if self._pool is not None:
+            self._pool.close()
+            self._pool.join()
