@@ -33,11 +33,18 @@ from magfin.dynamics.equilibria import analyse
 from magfin.studies import tolerance_builds as tb
 from magfin.studies import tolerance_dimensions as tdim
 from magfin.studies import tolerance_fail as tf
+from magfin.studies import tolerance_magpylib as tmag
 from magfin.studies import tolerance_orbit as to
 from magfin.studies import tolerance_roots as tr
 from magfin.studies import tolerance_tables as tt
 from magfin.studies.sobol import SobolIndex, sobol_index
-from magfin.studies.tolerance_banks import BANK_RTOL, LawBank, make_bank, shape_terms
+from magfin.studies.tolerance_banks import (
+    BANK_NODES,
+    BANK_RTOL,
+    LawBank,
+    make_bank,
+    shape_terms,
+)
 from magfin.studies.tolerance_result import QUANTITIES, ToleranceResult
 from magfin.studies.tolerance_sampling import DISTRIBUTIONS, SAMPLINGS, Spread, draw
 
@@ -183,10 +190,13 @@ def turns_pid(design: Design, dims: tuple[tdim.Dimension, ...], values: FloatArr
 def _check(design: Design, dims: tuple[tdim.Dimension, ...], nominal: tb.Nominal,
            values: FloatArray, got: dict[str, FloatArray], failed: NDArray[np.bool_], *,
            banks: bool = False) -> dict[str, Any]:
-    """Build and analyse :data:`CHECK_BUILDS` samples one by one; refuse on disagreement."""
+    """Build and analyse :data:`CHECK_BUILDS` samples one by one (under the magpylib law
+    :data:`magfin.studies.tolerance_magpylib.CHECK_BUILDS`, each with its own tables); refuse on
+    disagreement."""
     worst = 0.0
     gap = float(np.ptp(nominal.positions))
-    picks = list(np.flatnonzero(~failed)[:CHECK_BUILDS]) + list(np.flatnonzero(failed)[:4])
+    n_check = tmag.CHECK_BUILDS if nominal.magpylib else CHECK_BUILDS
+    picks = list(np.flatnonzero(~failed)[:n_check]) + list(np.flatnonzero(failed)[:4])
     for j in picks:
         try:
             d = tdim.build(design, dims, values[j])
@@ -217,6 +227,8 @@ def _check(design: Design, dims: tuple[tdim.Dimension, ...], nominal: tb.Nominal
                 err = abs(v - ref) / (scale * (abs(ref) if scale == 1.0 else 1.0))
                 worst = max(worst, err)
     rtol = CHECK_RTOL if not banks else max(CHECK_RTOL, 10 * BANK_RTOL)
+    if nominal.magpylib:
+        rtol = max(tmag.CHECK_RTOL, 10 * tmag.BANK_RTOL) if banks else tmag.CHECK_RTOL
     if worst > rtol:
         raise MagfinError("--spread", [dm.label for dm in dims], f"builds the vectorised path "
                           f"reproduces (worst relative difference {worst:.3g} from analyse() "
@@ -283,6 +295,10 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
     m_sens = min(samples, sensitivity_samples) if isinstance(samples, int) else 0
     tolerance_work(samples, len(dims), len(spreads), sensitivity=sensitivity,
                    sensitivity_samples=m_sens, turns_samples=n_turns, limits=limits)
+    magpylib = design.force_law == "magpylib"
+    if magpylib:  # the CPU time, before any table is built
+        tmag.study_seconds(design, dims, samples, samples + (m_sens * (len(spreads) + 1)
+                                                           if sensitivity else 0), n_turns)
     nominal = tb.Nominal.of(design)
     za, zb = draw(samples, len(dims), sampling=sampling, distribution=distribution, seed=seed,
                   pairs=sensitivity)
@@ -290,9 +306,11 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
     vb = None if zb is None else np.column_stack([d.value(zb[:, j]) for j, d in enumerate(dims)])
     every = va if vb is None else np.vstack([va, vb])
     tables, failed, reasons = [], np.zeros(samples, dtype=bool), {}
-    loose = tdim.relaxed(design)
-    free = [shape_terms(loose, nominal, d, d.nominal + (1e-3 * d.nominal if d.spread.relative
-                                                        else 1e-6)) for d in dims]
+    # under magpylib's law the tables are the dipole proxy's, the banks magpylib's own
+    loose = tdim.relaxed(tmag.proxy(design) if magpylib else design)
+    probe = [d.nominal + (1e-3 * d.nominal if d.spread.relative else 1e-6) for d in dims]
+    free = [tmag.shape_terms(loose, d, v) if magpylib else shape_terms(loose, nominal, d, v)
+            for d, v in zip(dims, probe, strict=True)]
     for j, d in enumerate(dims):
         tab, lo, hi, why_lo, why_hi = tt.table(loose, nominal, d, every[:, j], free[j])
         tables.append(tab)
@@ -300,9 +318,11 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
             if np.any(bad & ~failed):
                 reasons[str(why)] = int(np.sum(bad & ~failed))
             failed |= bad
+    bank_design = tdim.relaxed(design) if magpylib else loose
+    nodes, rtol = (tmag.BANK_NODES, tmag.BANK_RTOL) if magpylib else (BANK_NODES, BANK_RTOL)
     banks = tuple(
-        make_bank(loose, dims, t, cols, [(tables[j].lo, tables[j].hi) for j in cols],
-                  float(nominal.positions[t]), float(getattr(nominal.laws[t], "contact", 0.0)))
+        make_bank(bank_design, dims, t, cols, [(tables[j].lo, tables[j].hi) for j in cols],
+                  float(nominal.positions[t]), _contact(nominal, t), nodes=nodes, rtol=rtol)
         for t in range(len(nominal.laws))
         if (cols := tuple(j for j in range(len(dims)) if t in free[j])))
     geo = tf.Geometry.of(design, dims)
@@ -357,6 +377,14 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
                 "sensitivity_rows": m_sens if vb is not None else 0, "check": check}
     return ToleranceResult(spreads, tuple(d.label for d in dims), va, out, reasons, sens,
                            nominal_q, settings)
+
+
+def _contact(nominal: tb.Nominal, t: int) -> float:
+    """Term t's contact distance (m): its law's (the exact law), else its side's."""
+    c = getattr(nominal.laws[t], "contact", None)
+    if c is not None:
+        return float(c)
+    return float(nominal.contact[0] if nominal.positions[t] < 0 else nominal.contact[1])
 
 
 def _evaluate_rows(v: FloatArray, nominal: tb.Nominal, tables: list[Any],

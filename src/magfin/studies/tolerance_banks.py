@@ -235,9 +235,18 @@ def shape_terms(design: Design, nominal: Nominal, dim: Dimension, v: float) -> t
     return tuple(out)
 
 
+def _touch(law: ForceLaw) -> float:
+    """The centre distance (m) at which a law's coaxial magnets' faces touch (0: point laws)."""
+    fixed, fin = getattr(law, "fixed", None), getattr(law, "fin", None)  # MagpylibLaw's shapes
+    if fixed is not None and fin is not None:
+        return (float(getattr(fixed, "length", 0.0)) + float(getattr(fin, "length", 0.0))) / 2
+    return (getattr(law, "length", 0.0) + getattr(law, "length_fin", 0.0)) / 2
+
+
 def make_bank(design: Design, dims: tuple[Dimension, ...], term: int, cols: tuple[int, ...],
               ranges: list[tuple[float, float]], position: float, contact: float,
-              seed: int = 0) -> LawBank:
+              seed: int = 0, *, nodes: tuple[int, ...] = BANK_NODES,
+              rtol: float = BANK_RTOL) -> LawBank:
     """The bank of ``term`` over ``cols`` (their valid ranges ``ranges``), checked at gaps from
     ``contact`` to ``|position|`` (m).
 
@@ -259,11 +268,15 @@ def make_bank(design: Design, dims: tuple[Dimension, ...], term: int, cols: tupl
         The term's nominal contact distance.
     seed : int
         Seed of the random probe points of the check.
+    nodes : tuple of int
+        Chebyshev points per dimension, tried in turn (:data:`BANK_NODES`).
+    rtol : float
+        Largest relative difference from the probes' laws (:data:`BANK_RTOL`).
 
     Returns
     -------
     LawBank
-        The smallest bank of :data:`BANK_NODES` within :data:`BANK_RTOL` of the probes.
+        The smallest bank of ``nodes`` within ``rtol`` of the probes.
     """
     rng = np.random.default_rng(seed)
     box = np.array(ranges)
@@ -273,17 +286,17 @@ def make_bank(design: Design, dims: tuple[Dimension, ...], term: int, cols: tupl
     span = abs(position) - contact
     rel = np.geomspace(NEAR_CONTACT * span, span, 7)
     err = np.inf
-    for n in BANK_NODES:
+    for n in nodes:
         if n ** len(cols) > MAX_BANK:
             break
-        nodes = tuple(cheb_points(lo, hi, n) for lo, hi in ranges)
-        laws = tuple(_law(design, dims, cols, p, term) for p in product(*nodes))
-        touch = np.array([(getattr(w, "length", 0.0) + getattr(w, "length_fin", 0.0)) / 2
-                          for w in laws])
+        points = tuple(cheb_points(lo, hi, n) for lo, hi in ranges)
+        laws = tuple(_law(design, dims, cols, p, term) for p in product(*points))
+        touch = np.array([_touch(w) for w in laws])
+        # a law without a contact (magpylib's continues inside its table itself) has no inner
         cont = np.array([float(getattr(w, "contact", 0.0)) for w in laws])
         inner = np.array([-float(w.force(np.sign(-position) * c)) * c**4 * np.sign(-position)
-                          for w, c in zip(laws, cont, strict=True)])
-        bank = LawBank(term, cols, nodes, laws, tuple(ranges), touch, cont, inner)
+                          if c > 0 else 0.0 for w, c in zip(laws, cont, strict=True)])
+        bank = LawBank(term, cols, points, laws, tuple(ranges), touch, cont, inner)
         values = np.zeros((len(probe), max(cols) + 1))
         values[:, list(cols)] = probe
         w = bank.weights(values)
@@ -296,9 +309,9 @@ def make_bank(design: Design, dims: tuple[Dimension, ...], term: int, cols: tupl
                 # relative to the law's size at each gap (a derivative may cross 0)
                 size = np.abs(ref.magnitude(gaps, order)) + np.abs(g)
                 err = max(err, float(np.max(np.abs(f - g) / size)))
-        if err <= BANK_RTOL:
+        if err <= rtol:
             return bank
-    raise MagfinError("--spread", [dims[j].label for j in cols], "shape spreads whose exact "
-                      f"law a bank of at most {MAX_BANK} tables ({BANK_NODES[-1]} points a "
-                      f"dimension) follows to {BANK_RTOL:g} (off by {err:.2g}); narrower spreads, "
+    raise MagfinError("--spread", [dims[j].label for j in cols], "shape spreads whose "
+                      f"tabulated law a bank of at most {MAX_BANK} tables ({nodes[-1]} points a "
+                      f"dimension) follows to {rtol:g} (off by {err:.2g}); narrower spreads, "
                       "or force_law = \"dipole\"")

@@ -46,9 +46,8 @@ def _term_strength(law: ForceLaw) -> float:
     c = getattr(law, "c", None)
     if not isinstance(c, float) or c == 0:
         raise MagfinError("--force-law", type(law).__name__, "a force law with a nonzero magnet "
-                          "constant c (dipole or exact) for a tolerance study; magpylib's "
-                          f"table costs ~{MAGPYLIB_TABLE_S:g} s per build (its law depends on "
-                          "the whole geometry), minutes for a few hundred builds")
+                          "constant c (dipole or exact), or magpylib's (through its dipole "
+                          "proxy, magfin.studies.tolerance_magpylib), for a tolerance study")
     return c
 
 
@@ -56,9 +55,6 @@ def _term_strength(law: ForceLaw) -> float:
 #: a new geometry, the paper's magnets, process time): every build of a radius or length spread
 #: has its own.
 CYLINDER_TABLE_S = 0.031
-#: Measured cost (s) of one magpylib force table (``design.replace(force_law="magpylib")``
-#: on the paper's design, process time): why the tolerance study refuses that law.
-MAGPYLIB_TABLE_S = 4.5
 
 
 def _laws(m: Model) -> tuple[ForceLaw, ...]:
@@ -114,6 +110,9 @@ class Nominal:
         The moving mass.
     remanence_fin : float, T
         The fin magnet's remanence.
+    magpylib : bool
+        The laws are magpylib's; the strengths ``c`` and the builds' features are the dipole
+        proxy's (:mod:`magfin.studies.tolerance_magpylib`).
     """
 
     k: float
@@ -131,6 +130,7 @@ class Nominal:
     drag: float = 0.0
     mass: float = 1.0
     remanence_fin: float = 1.0
+    magpylib: bool = False
 
     @classmethod
     def of(cls, design: Design) -> Nominal:
@@ -139,28 +139,30 @@ class Nominal:
         Parameters
         ----------
         design : Design
-            The nominal design; under the dipole or the exact force law (MagfinError for
-            magpylib's, whose table per build is too slow).
+            The nominal design, under any force law. Under magpylib's the laws are the
+            design's magpylib tables and the strengths ``c`` (and every build's features) come
+            from the design under the dipole law (:mod:`magfin.studies.tolerance_magpylib`).
 
         Returns
         -------
         Nominal
         """
         m = design.model()
-        if design.force_law == "magpylib":
-            raise MagfinError("--force-law", "magpylib", "dipole or exact for a tolerance study: "
-                              f"magpylib's force table costs ~{MAGPYLIB_TABLE_S:g} s per build "
-                              "(it depends on every magnet's geometry and the beam's tilt), "
-                              "minutes for a few hundred builds")
+        magpylib = design.force_law == "magpylib"
         pos = np.array(m.positions, dtype=float)
         laws = _laws(m)
-        c = np.array([_term_strength(w) for w in laws])
+        if magpylib:
+            from magfin.studies.tolerance_magpylib import proxy
+
+            c = np.array([_term_strength(w) for w in _laws(proxy(design).model())])
+        else:
+            c = np.array([_term_strength(w) for w in laws])
         lo, hi = m.domain
         return cls(m.k, laws, c, pos, np.array(design.contact_sides, dtype=float),
                    int(np.flatnonzero(pos == lo)[0]), int(np.flatnonzero(pos == hi)[0]),
                    float(m.bias), float(m.alpha), float(design.damping[0]),
                    float(design.wake_gamma), float(design.loss_factor), float(m.drag),
-                   float(design.mass), float(design.fin_magnet.remanence))
+                   float(design.mass), float(design.fin_magnet.remanence), magpylib)
 
     @property
     def size(self) -> int:
@@ -176,10 +178,15 @@ class Nominal:
         may change shape (a :class:`~magfin.studies.tolerance_banks.LawBank` follows them):
         their strength ratio is left to the bank (0 here).
 
+        Under the magpylib law ``design`` is a build of the dipole proxy
+        (:func:`magfin.studies.tolerance_magpylib.proxy`): its strength ratios are the magpylib
+        laws' factors, and the shape changes are found from the parts
+        (:func:`magfin.studies.tolerance_magpylib.shape_terms`), not here.
+
         Parameters
         ----------
         design : Design
-            A build with the nominal design's magnets.
+            A build with the nominal design's magnets (under the magpylib law: of its proxy).
         free : tuple of int
             Indices of the terms whose shape a law bank follows.
 
@@ -195,7 +202,7 @@ class Nominal:
         c = np.array([_term_strength(w) for w in laws])
         for t, (p, w, w0, s) in enumerate(zip(m.positions, laws, self.laws, c / self.c,
                                               strict=True)):
-            if t in free:
+            if t in free or self.magpylib:
                 continue
             gaps = -p * np.array([1.0, 0.6, 0.3])
             f, f0 = w.force(gaps), s * w0.force(gaps)

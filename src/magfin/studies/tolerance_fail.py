@@ -100,7 +100,7 @@ class Geometry:
         return cls({k: math.nan if v is None else float(v) for k, v in nominal.items()},
                    {d.label: j for j, d in enumerate(dims) if d.label in GEOMETRY},
                    None if design.contact_distance is None else float(design.contact_distance),
-                   design.force_law == "exact", float(w.offset), float(w.length),
+                   design.force_law in ("exact", "magpylib"), float(w.offset), float(w.length),
                    float(w.inner_radius))
 
     def parameters(self, values: FloatArray) -> dict[str, FloatArray]:
