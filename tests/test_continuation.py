@@ -251,3 +251,26 @@ def test_transcritical_where_a_fixed_point_stays_put(model: Model) -> None:
     assert tc.value == pytest.approx(p_star, rel=1e-9)
     assert tc.x == pytest.approx(xs, rel=1e-9)
     assert len(tc.branches) == 2
+
+
+def test_corrector_estimate_lands_where_the_strict_test_does(model: Model) -> None:
+    # the corrector that stops on its estimate of the next Newton step against the one that
+    # waits for a step <= tol: the same point of the branch to the tolerance (1e-12 scaled),
+    # in no more residual evaluations
+    from magfin.core.arclength import correct
+    from magfin.studies.scaled_family import ScaledFamily
+
+    def fam(b: float) -> Model:
+        return model.replace(bias=b)
+
+    lo, hi = model.domain
+    half = 0.5 * (hi - lo)
+    sc = ScaledFamily(fam, 0.0, 0.1 * model.c[0], half, model.k * half)
+    # predictions off the center's branch (x ~ 0) by up to 0.02 of the half gap
+    for xi, pi in ((0.02, 0.3), (-0.01, 0.7), (0.005, 0.5)):
+        z = np.array([xi, pi])
+        t = np.array([0.28, 0.96])
+        fast = correct(sc.residual, z, t, float(t @ z))
+        strict = correct(sc.residual, z, t, float(t @ z), ahead=False)
+        assert np.max(np.abs(fast[0] - strict[0])) <= 1e-12
+        assert fast[2] < strict[2]  # one evaluation saved

@@ -3,6 +3,8 @@ fixed-point count on either side, regions against known designs."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -66,3 +68,94 @@ def test_command_axes(model: Model, paper: Design) -> None:
             stability_map_command(paper, bad, "c2=1e-9:2e-9:2")
     with pytest.raises(MagfinError, match="param"):
         stability_map_command(paper, "nonsense=1:2:2", "c2=1e-9:2e-9:2")
+
+
+# ---------------------------------------------------------------- the grid's labels on arrays
+
+
+def _lopsided(model: Model) -> Model:
+    """Unequal magnets off centre, with a bias: no symmetry left to hide a sign error."""
+    return model.replace(c=(0.7 * model.c[0], 1.3 * model.c[1]),
+                         positions=(-0.8 * model.positions[1], 1.1 * model.positions[1]),
+                         bias=0.05 * model.c[0])
+
+
+def _cells(m: Model) -> list[Model]:
+    """Grids like the report's panels (a) and (c) about a model: magnets scaled with the gap,
+    and unequal magnets against a bias, across the pitchfork and the folds."""
+    out = []
+    for s in np.linspace(0.05, 4.5, 11):
+        for g in np.linspace(0.7, 1.3, 7):
+            out.append(m.replace(c=tuple(s * c for c in m.c), bias=s * m.bias,
+                                 positions=tuple(g * p for p in m.positions)))
+    c = 0.5 * (m.c[0] + m.c[1])
+    for d in np.linspace(-1.2, 1.2, 9):
+        for b in np.linspace(-0.38, 0.38, 9):
+            out.append(m.replace(c=(c * (1 - d / 2), c * (1 + d / 2)), bias=b * c))
+    return out
+
+
+@pytest.mark.parametrize("which", ["paper", "pet_fin", "lopsided"])
+def test_array_labels_are_the_fixed_point_search(which: str, model: Model) -> None:
+    from magfin.design.files import load_design
+    from magfin.studies.stabilitymap import _certain_labels
+
+    base = {"paper": model, "lopsided": _lopsided(model),
+            "pet_fin": load_design(Path(__file__).resolve().parents[1] / "examples"
+                                   / "pet_fin.toml").model()}[which]
+    cells = _cells(base.replace(gamma=0.0))
+    fast = _certain_labels(cells)
+    # the independent route: the cascade root finder of fixed_points, cell by cell; the array
+    # route must give the same label wherever it gives one (identical strings, no tolerance)
+    for m, lab in zip(cells, fast, strict=True):
+        if lab is not None:
+            assert lab == region_label(m)
+    # and it must decide nearly all of them (else it saves nothing): only cells within rounding
+    # of a fold or the pitchfork go to the full search
+    assert sum(lab is not None for lab in fast) >= 0.95 * len(cells)
+
+
+def test_array_labels_damped_and_outside_the_class(model: Model) -> None:
+    from magfin.studies.stabilitymap import _certain_labels
+
+    # damping names the center a stable focus, as describe does through classify
+    damped = model.replace(gamma=2.0)
+    assert _certain_labels([damped]) == [region_label(damped)]
+    # a repelling magnet leaves the class F''' > 0: the full search decides it
+    rep = model.replace(c=(-0.2 * model.c[0], model.c[1]))
+    assert _certain_labels([rep]) == [None]
+    assert stability_map(lambda p, q: model.replace(c=(p * model.c[0], model.c[1]), bias=q),
+                         [-0.2, 1.0], [0.0, 1e-10], curves=False).regions[0] == region_label(rep)
+
+
+def test_two_parameter_system_matches_plain_differences(model: Model) -> None:
+    from magfin.studies.stabilitymap import _TwoParameter
+
+    # the kept-models system against central differences of the rebuilt scaled system, column
+    # by column: both are differences of step eps^(1/3) of the same residual, so they agree to
+    # the differences' truncation and rounding, ~1e-7 of the entries' size
+    def fam(b: float, c2: float) -> Model:
+        return model.replace(bias=b, c=(model.c[0], c2))
+
+    c = model.c[0]
+    for kind in ("fold", "branch"):
+        tp = _TwoParameter(fam, (-1.5e-9, 1.5e-9), (c, 2 * c), kind)
+        z = np.array([0.13, 0.4, 0.3])
+        g, jac = tp.system(z)
+        h = 1e-6
+        for j in range(3):
+            e = np.zeros(3)
+            e[j] = h
+            plain = (_fresh(fam, tp, z + e, kind) - _fresh(fam, tp, z - e, kind)) / (2 * h)
+            assert jac[:, j] == pytest.approx(plain, rel=1e-5, abs=1e-6 * np.max(np.abs(jac)))
+        assert g == pytest.approx(_fresh(fam, tp, z, kind), rel=1e-12, abs=1e-15)
+
+
+def _fresh(fam: object, tp: object, z: np.ndarray, kind: str) -> np.ndarray:
+    """The residual of the two-parameter system from models built anew (no kept models)."""
+    from magfin.studies.scaled_family import ScaledFamily
+
+    q = tp.q0 + tp.dq * z[2]  # type: ignore[attr-defined]
+    sc = ScaledFamily(lambda p: fam(p, q), tp.p0, tp.dp, tp.length,  # type: ignore
+                      tp.force_scale)  # type: ignore[attr-defined]
+    return sc.fold_system(z[:2])[0] if kind == "fold" else sc.hessian(z[:2])[0]

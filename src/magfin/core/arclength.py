@@ -33,6 +33,9 @@ Stop = Callable[[Vector], str | None]
 #: below any step but above the noise of a finite-difference column of the Jacobian.
 CORRECTOR_TOL = 1e-12
 _MAX_NEWTON = 12
+#: A corrector also ends when its estimate of the next Newton step is below this fraction of
+#: ``tol``: the point is then within a tenth of the tolerance, one residual evaluation sooner.
+_AHEAD = 0.1
 #: Largest angle between consecutive tangents (rad) before a step is retried shorter: keeps the
 #: predictor on the same branch near a sharp fold or another branch.
 _MAX_TURN = 0.5
@@ -97,7 +100,8 @@ def tangent(jac: NDArray[np.float64], prev: Vector) -> Vector:
 
 
 def correct(residual: Residual, z: Vector, normal: Vector, level: float, *,
-            tol: float = CORRECTOR_TOL) -> tuple[Vector, NDArray[np.float64], int]:
+            tol: float = CORRECTOR_TOL, ahead: bool = True
+            ) -> tuple[Vector, NDArray[np.float64], int]:
     """Newton on G(z) = 0 with the extra equation normal . z = level.
 
     Returns the point, the Jacobian at the last iterate (within ``tol`` of it) and the number of
@@ -115,17 +119,23 @@ def correct(residual: Residual, z: Vector, normal: Vector, level: float, *,
         Value of ``normal . z`` on that hyperplane (scaled units).
     tol : float
         Largest Newton step component accepted as converged (scaled units).
+    ahead : bool
+        Also stop when the contraction so far puts the next step below :data:`_AHEAD` ``tol``
+        (one evaluation sooner; the Jacobian returned is then a step larger than ``tol`` away).
+        False: only a step of at most ``tol`` ends it (a Jacobian within ``tol``, for a test
+        function located on it).
 
     Returns
     -------
     z : ndarray, shape (n + 1,)
         The corrected point.
     jac : ndarray, shape (n, n + 1)
-        dG/dz at the last iterate, within ``tol`` of ``z``.
+        dG/dz at the last iterate (within ``tol`` of ``z`` when ``ahead`` is False).
     steps : int
         Newton steps taken.
     """
     zc = np.array(z, dtype=float)
+    last = np.inf
     for it in range(1, _MAX_NEWTON + 1):
         g, jac = residual(zc)
         a = np.vstack([jac, normal])
@@ -134,10 +144,16 @@ def correct(residual: Residual, z: Vector, normal: Vector, level: float, *,
         if not np.all(np.isfinite(dz)):
             raise ConvergenceError("non-finite Newton step")
         zc = zc - dz
-        if float(np.max(np.abs(dz))) <= tol:
-            # the Jacobian of the last iterate, a step <= tol away: good enough for the tangent,
-            # and one residual evaluation (a shooting period) cheaper
+        size = float(np.max(np.abs(dz)))
+        # the next step's size, from the contraction so far (Newton: |dz_(k+1)| ~ K |dz_k|^2,
+        # K = |dz_k| / |dz_(k-1)|^2), bounds what is left of the error; trusted only while the
+        # steps contract at least fourfold
+        nxt = size**3 / last**2 if ahead and last < np.inf and size <= 0.25 * last else np.inf
+        if size <= tol or nxt <= _AHEAD * tol:
+            # the Jacobian of the last iterate: good enough for the tangent, and one residual
+            # evaluation (a shooting period) cheaper
             return zc, jac, it
+        last = size
     raise ConvergenceError("Newton did not converge")
 
 
@@ -201,7 +217,12 @@ def trace(residual: Residual, z0: Vector, direction: Vector, *, bounded: int,
             rejected += 1
             continue
         try:
-            zc, jac, its = correct(residual, zp, t, float(t @ zp), tol=tol)
+            # Newton starts from the parabola through the last two points (their tangents'
+            # change over the chord, an O(ds^3) guess) on the tangent predictor's hyperplane: the
+            # point it converges to is the same, in fewer steps
+            zq = zp if len(pts) < 2 else zp + (0.5 * ds * ds / max(
+                float(np.linalg.norm(z - pts[-2])), 1e-300)) * (t - tans[-2])
+            zc, jac, its = correct(residual, zq, t, float(t @ zp), tol=tol)
             tn = tangent(jac, t)
         except (MagfinError, ConvergenceError, np.linalg.LinAlgError, FloatingPointError) as err:
             invalid = isinstance(err, MagfinError)

@@ -439,7 +439,8 @@ def _folds(sh: _Shooter, cv: Curve) -> list[Vector]:
 
         def turning(s: float, za: Vector = za, d: Vector = d,
                     last: dict[float, Vector] = last) -> float:
-            z, jac, _ = correct(sh.residual, za + s * d, d, float(d @ za) + s, tol=_TOL)
+            z, jac, _ = correct(sh.residual, za + s * d, d, float(d @ za) + s, tol=_TOL,
+                                ahead=False)
             last[s] = z
             return float(tangent(jac, d)[2])
 

@@ -5,6 +5,14 @@ component, refined between bins. A record of length T_sim resolves 1/T_sim: the 
 lands within half a bin of the true frequency; the interpolation brings it much closer (see
 :class:`Spectrum`). :func:`magfin.dynamics.period.exact_period` is the reference it is compared
 with.
+
+The undamped orbit released at rest is periodic (an autonomous conservative system), so the
+record is built from one simulated period, x(t) = x(t mod T) with T the quadrature period of
+:func:`~magfin.dynamics.period.exact_period` (``record="periodic"``, the default): the same
+samples as the long run to the integration's accuracy, at 1/(T_sim f) of its cost. The period
+is checked against the run itself (the orbit must return to its release within
+:data:`CLOSURE_RTOL` of the amplitude, and touch no magnet), else the whole record is simulated
+(``record="simulate"``, always available).
 """
 
 from __future__ import annotations
@@ -23,6 +31,11 @@ from magfin.physics.contact import Contact
 from magfin.physics.model import Model
 
 FloatArray = NDArray[np.float64]
+
+#: Largest |x(T) - x(0)| / |A| of the one simulated period before the record falls back to the
+#: long run: 1e4 times the DOP853 tolerance of a period, and ~1e-9 of a bin of phase drift over
+#: the record's ~40 periods (T's quadrature error is ~1e-13 relative).
+CLOSURE_RTOL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,7 +112,8 @@ def _peak(freqs: FloatArray, mag: FloatArray) -> tuple[float, float]:
 def spectral_frequency(model: Model, amplitudes: ArrayLike, *, t_sim: float = 20.0,
                        sample_rate: float | None = None, rtol: float = 1e-10,
                        contact_distance: Contact = DEFAULT_CONTACT,
-                       analysis: EquilibriumAnalysis | None = None) -> Spectrum:
+                       analysis: EquilibriumAnalysis | None = None,
+                       record: str = "periodic") -> Spectrum:
     """The paper's method: simulate, window, power spectrum, interpolated main peak.
 
     Parameters
@@ -119,11 +133,16 @@ def spectral_frequency(model: Model, amplitudes: ArrayLike, *, t_sim: float = 20
         Contact distance of the fin magnet (m), passed to the simulator.
     analysis : EquilibriumAnalysis or None
         ``analyse(model)``, if already at hand (saves the fixed-point search).
+    record : str
+        ``"periodic"``: simulate one period and repeat it over the record (module notes);
+        ``"simulate"``: integrate the whole record (the paper's literal route, ~40x the cost).
 
     Returns
     -------
     Spectrum
     """
+    if record not in ("periodic", "simulate"):
+        raise MagfinError("record", record, "'periodic' or 'simulate'")
     t_sim = check_finite("t-sim", t_sim, positive=True, unit="s")
     an = analyse(model.replace(gamma=0.0)) if analysis is None else analysis
     exact = exact_period(model, amplitudes, analysis=an)
@@ -148,16 +167,35 @@ def spectral_frequency(model: Model, amplitudes: ArrayLike, *, t_sim: float = 20
     main = np.empty(exact.amplitude.size)
     peak_bin = np.empty(exact.amplitude.size)
     for i, a in enumerate(exact.amplitude):
-        tr = simulate(undamped, exact.center + float(a), 0.0, t[-1] + 1 / fs, t_eval=t, rtol=rtol,
-                      atol=1e-9 * abs(float(a)), contact_distance=contact_distance,
-                      detect_escape=False)
-        x = tr.x[:n] - tr.x[:n].mean()
+        x = None
+        if record == "periodic":
+            x = _periodic_record(undamped, exact.center, float(a), float(exact.period[i]), t,
+                                 rtol, contact_distance)
+        if x is None:
+            tr = simulate(undamped, exact.center + float(a), 0.0, t[-1] + 1 / fs, t_eval=t,
+                          rtol=rtol, atol=1e-9 * abs(float(a)),
+                          contact_distance=contact_distance, detect_escape=False)
+            x = tr.x[:n]
+        x = x - x.mean()
         spec = np.fft.rfft(x * win)
         power[i] = 2 * np.abs(spec) ** 2 / (fs * np.sum(win**2))
         peak_bin[i], main[i] = _peak(freqs, np.abs(spec))
     return Spectrum(amplitude=exact.amplitude, frequency_hz=main, peak_bin_hz=peak_bin,
                     exact_hz=exact.frequency_hz, resolution_hz=1 / (n / fs), t_sim=n / fs,
                     freqs=freqs, power=power)
+
+
+def _periodic_record(undamped: Model, center: float, a: float, period: float, t: FloatArray,
+                     rtol: float, contact_distance: Contact) -> FloatArray | None:
+    """x at the times ``t`` (s) from one simulated period ``period`` (s) of the orbit released
+    at rest from center + a (m), or None if that run touches a magnet or does not close."""
+    phase, back = np.unique(np.mod(t, period), return_inverse=True)
+    te = np.append(phase[phase < period], period)
+    tr = simulate(undamped, center + a, 0.0, period, t_eval=te, rtol=rtol, atol=1e-9 * abs(a),
+                  contact_distance=contact_distance, detect_escape=False)
+    if tr.events or tr.x.size != te.size or abs(tr.x[-1] - tr.x[0]) > CLOSURE_RTOL * abs(a):
+        return None
+    return np.asarray(tr.x[:-1][back] if te.size == phase.size + 1 else tr.x[back])
 
 
 # --------------------------------------------------------------------------- lookup table

@@ -254,7 +254,7 @@ def continue_fixed_points(family: Family, start: float, end: float, *, name: str
     done = 0
     for pi in np.linspace(0.0, 1.0, max(2, probes)):
         try:
-            seeds = fixed_points(family(sc.p(float(pi))))
+            seeds = fixed_points(sc.model(float(pi)))
         except MagfinError:  # the end value may lie beyond a parameter limit
             continue
         for fp in seeds:
@@ -390,7 +390,7 @@ def _hopf(sc: ScaledFamily, cv: Curve, b: int, found: list[_Found]) -> None:
     reaches 0 at a branch point), and the system is conservative there (a degenerate Hopf point).
     """
     pts = cv.points
-    tr = [-sc.family(sc.p(float(z[1]))).gamma for z in pts]
+    tr = [-sc.model(float(z[1])).gamma for z in pts]
     for k, z in enumerate(pts):
         if -sc.g(float(z[0]), float(z[1]), 1) <= 0 or tr[k] != 0:
             continue
@@ -455,7 +455,7 @@ def _join(sc: ScaledFamily, minus: Curve | None, zb: Vector, plus: Curve | None)
 
 
 def _describe(sc: ScaledFamily, z: Vector) -> FixedPoint:
-    return describe_fixed_point(sc.family(sc.p(float(z[1]))), sc.length * float(z[0]))
+    return describe_fixed_point(sc.model(float(z[1])), sc.length * float(z[0]))
 
 
 def _branch(sc: ScaledFamily, cv: Curve, ends: tuple[str, ...],

@@ -15,6 +15,7 @@ mass follow from the design) against x0, (c) unequal magnets Delta c/c against a
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -394,13 +395,13 @@ def stability_figure(design: Design, *, grid: int = REPORT_GRID) -> StabilityFig
     # curves seeded on the y edges (codim_one_curves); the pitchfork spans x0 at every thickness
     try:
         thick = design.fin.thickness
-        design_family(design, "fin.thickness")
+        fy = design_family(design, "fin.thickness")
         if thick is None:
             raise MagfinError("fin.thickness", None, "a fin given by its beam")
-        fy = design_family(design, "fin.thickness")
+        by_thickness = functools.lru_cache(64)(lambda p: design_family(fy(p), "x0"))  # shared
 
         def thickness_gap(p: float, q: float) -> Model:
-            return design_family(fy(p), "x0")(q).model().replace(gamma=0.0)
+            return by_thickness(p)(q).model().replace(gamma=0.0)
 
         panels.append(_panel(thickness_gap, np.linspace(0.5 * thick, 1.6 * thick, grid), xs,
                              ("fin.thickness", "x0"), "(b) fin and magnet gap",

@@ -219,7 +219,8 @@ class Fig4Data:
 
 
 def fig4_data(model: Model, amplitudes: ArrayLike = (1e-3, 2e-3, 3e-3), *, t_sim: float = 20.0,
-              inset_points: int = 8, contact_distance: Contact = DEFAULT_CONTACT) -> Fig4Data:
+              inset_points: int = 8, contact_distance: Contact = DEFAULT_CONTACT,
+              record: str = "periodic") -> Fig4Data:
     """Spectra of the orbits released at ``amplitudes`` (m) over ``t_sim`` (s), and the inset.
 
     The inset has ``inset_points`` spectral estimates spread over (0, 0.97) of the positive-side
@@ -241,6 +242,9 @@ def fig4_data(model: Model, amplitudes: ArrayLike = (1e-3, 2e-3, 3e-3), *, t_sim
         Spectral estimates in the inset.
     contact_distance : float or (float, float), m
         One for both sides or (left, right).
+    record : str
+        How each record is made (:func:`~magfin.dynamics.spectral.spectral_frequency`):
+        ``"periodic"`` (one simulated period repeated) or ``"simulate"`` (the whole record).
 
     Returns
     -------
@@ -251,11 +255,11 @@ def fig4_data(model: Model, amplitudes: ArrayLike = (1e-3, 2e-3, 3e-3), *, t_sim
     model = model.conservative()
     an, _, limits = center_and_limits(model)
     spectra = spectral_frequency(model, amplitudes, t_sim=t_sim,
-                                 contact_distance=contact_distance, analysis=an)
+                                 contact_distance=contact_distance, analysis=an, record=record)
     ia = limits[1] * np.linspace(0.97 / inset_points, 0.97, inset_points)
     ia = ia[contact_free(model, ia, contact_distance, analysis=an)]
     inset = spectral_frequency(model, ia, t_sim=t_sim, contact_distance=contact_distance,
-                               analysis=an)
+                               analysis=an, record=record)
     grid = np.concatenate([limits[0] * (1 - np.geomspace(1e-4, 1, 200)),
                            limits[1] * (1 - np.geomspace(1, 1e-4, 200))])
     grid = grid[contact_free(model, grid, contact_distance, analysis=an)]

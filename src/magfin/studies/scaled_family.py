@@ -14,7 +14,7 @@ continuation module's docstring says what the systems are for.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,6 +27,9 @@ Family = Callable[[float], Model]
 Vector = NDArray[np.float64]
 
 _EPS = float(np.finfo(float).eps)
+#: Models a :class:`ScaledFamily` keeps (:meth:`ScaledFamily.model`): the stencils of a few
+#: hundred steps and every accepted point, which the Hopf test and the branch description revisit.
+KEEP = 4096
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,28 @@ class ScaledFamily:
     dp: float
     length: float
     force_scale: float
+    kept: dict[float, Model] = field(default_factory=dict, compare=False, repr=False)
+
+    def model(self, pi: float) -> Model:
+        """``family(p(pi))``, kept for the last :data:`KEEP` values asked for (a residual, its
+        differences in p and the next evaluation share them).
+
+        Parameters
+        ----------
+        pi : float
+            Scaled parameter (dimensionless).
+
+        Returns
+        -------
+        Model
+        """
+        m = self.kept.get(pi)
+        if m is None:
+            m = self.family(self.p(pi))
+            if len(self.kept) >= KEEP:
+                del self.kept[next(iter(self.kept))]
+            self.kept[pi] = m
+        return m
 
     def p(self, pi: float) -> float:
         """The parameter value at a scaled one.
@@ -87,7 +112,7 @@ class ScaledFamily:
         float
             F^(n)(x) L^n / (k L) (dimensionless).
         """
-        m = self.family(self.p(pi)) if model is None else model
+        m = self.model(pi) if model is None else model
         return float(force_derivative(m, self.length * xi, order)) * self.length**order \
             / self.force_scale
 
@@ -142,7 +167,7 @@ class ScaledFamily:
             [F_xi, F_pi] of the scaled force (dimensionless).
         """
         xi, pi = float(z[0]), float(z[1])
-        m = self.family(self.p(pi))
+        m = self.model(pi)
         g = self.g(xi, pi, 0, m)
         gx = self.g(xi, pi, 1, m)
         gp = self.d_pi(lambda q: self.g(xi, q), pi)
@@ -164,11 +189,42 @@ class ScaledFamily:
             [[F_xi, F_pi], [F_xixi, F_xipi]] (dimensionless).
         """
         xi, pi = float(z[0]), float(z[1])
-        m = self.family(self.p(pi))
+        m = self.model(pi)
         g0, g1, g2 = (self.g(xi, pi, o, m) for o in (0, 1, 2))
         gp = self.d_pi(lambda q: self.g(xi, q), pi)
         g1p = self.d_pi(lambda q: self.g(xi, q, 1), pi)
         return np.array([g0, g1]), np.array([[g1, gp], [g2, g1p]])
+
+    def fold_residual(self, z: Vector) -> Vector:
+        """:meth:`fold_system`'s residual (F, F_xi) alone (dimensionless).
+
+        Parameters
+        ----------
+        z : ndarray, shape (2,)
+            Scaled point (xi, pi) (dimensionless).
+
+        Returns
+        -------
+        ndarray, shape (2,)
+        """
+        xi, pi = float(z[0]), float(z[1])
+        m = self.model(pi)
+        return np.array([self.g(xi, pi, 0, m), self.g(xi, pi, 1, m)])
+
+    def branch_residual(self, z: Vector) -> Vector:
+        """:meth:`hessian`'s residual (F_xi, F_pi) alone (dimensionless).
+
+        Parameters
+        ----------
+        z : ndarray, shape (2,)
+            Scaled point (xi, pi) (dimensionless).
+
+        Returns
+        -------
+        ndarray, shape (2,)
+        """
+        xi, pi = float(z[0]), float(z[1])
+        return np.array([self.g(xi, pi, 1), self.d_pi(lambda q: self.g(xi, q), pi)])
 
     def hessian(self, z: Vector) -> tuple[Vector, NDArray[np.float64]]:
         """(F_x, F_p) and their Jacobian, the Hessian of F: the branch-point system.
@@ -186,7 +242,7 @@ class ScaledFamily:
             The Hessian [[F_xixi, F_xipi], [F_xipi, F_pipi]] (dimensionless).
         """
         xi, pi = float(z[0]), float(z[1])
-        m = self.family(self.p(pi))
+        m = self.model(pi)
         g1, g2 = self.g(xi, pi, 1, m), self.g(xi, pi, 2, m)
         gp = self.d_pi(lambda q: self.g(xi, q), pi)
         g1p = self.d_pi(lambda q: self.g(xi, q, 1), pi)
@@ -207,5 +263,5 @@ class ScaledFamily:
             ``"domain"`` when x = L xi lies outside
             :func:`magfin.dynamics.equilibria.search_domain` of ``family(p(pi))``, else None.
         """
-        lo, hi = search_domain(self.family(self.p(float(z[1]))))
+        lo, hi = search_domain(self.model(float(z[1])))
         return None if lo < self.length * z[0] < hi else "domain"
