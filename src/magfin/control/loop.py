@@ -10,8 +10,9 @@ The loop is integrated with DOP853 at rtol 1e-10 (absolute tolerances scaled by 
 contact with a magnet; a failed solve is an error, never a short record. When the plant is a
 power-law model and the controller encodes its law (``kernel_law()``,
 :class:`~magfin.control.protocol.HasKernelLaw`), the same DOP853 runs compiled
-(:mod:`magfin.integrate.closed_loop`, ~20x cheaper, the same numbers to rounding); otherwise
-scipy's ``solve_ivp`` integrates :func:`closed_loop_rhs`.
+(:mod:`magfin.integrate.closed_loop`: the runs of the report's controller table take 0.3-0.4
+CPU-s instead of 17.8, the same numbers to the integration tolerance); otherwise scipy's
+``solve_ivp`` integrates :func:`closed_loop_rhs`.
 """
 
 from __future__ import annotations

@@ -14,6 +14,14 @@ by rounding (tests/test_closed_loop_kernel.py measures by how much). The step bu
 The plant is :func:`magfin.physics.model.scalar_acceleration` of a power-law model (spring,
 magnets with the bias folded in, linear damping, quadratic drag): :func:`qualifies` says whether
 a model is one.
+
+Cost (paper design): the 64 runs of ``magfin.paper.extensions.controller_table`` take 0.3-0.4
+CPU-s of integration here against 17.8 CPU-s through ``solve_ivp``; compiling :func:`solve`
+takes ~8 CPU-s once (:func:`warm`, ``make``'s install step), loading it from numba's cache
+0.01 CPU-s once numba is initialised (~0.5 CPU-s for numba's first cached function in a
+process). numba's cache tracks this file only: after editing
+:mod:`magfin.integrate.closed_loop_laws` or :mod:`magfin.integrate.dop853_step`, touch this file
+(or clear its ``__pycache__``) so that the cached kernel is rebuilt.
 """
 
 from __future__ import annotations
