@@ -40,6 +40,7 @@ and then a plane one, infinite, normal to the plate.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -268,6 +269,39 @@ def _mirror_index(lattice: PanelLattice) -> NDArray[np.intp] | None:
     return np.asarray(mirror, dtype=np.intp)
 
 
+_FACTORED: OrderedDict[tuple[bytes, float | None, bool], tuple[FloatArray, NDArray[np.intc]]] = (
+    OrderedDict())
+_FACTORED_KEEP = 8  # lattices whose factorisation is kept (a fin's coarse, fine and half)
+
+
+def _factored(lattice: PanelLattice, wall_x: float | None, folded: bool
+              ) -> tuple[FloatArray, NDArray[np.intc]]:
+    """The LU factors of the lattice's influence matrix (folded onto the half plate if
+    ``folded``), kept for the last few lattices: the matrix depends on the panels alone, so
+    the same fin's added mass for another set of shapes (another basis, the same mesh) reuses
+    it and costs two triangular solves."""
+    import scipy.linalg
+
+    key = (lattice.corners.tobytes(), wall_x, folded)
+    hit = _FACTORED.get(key)
+    if hit is not None:
+        _FACTORED.move_to_end(key)
+        return hit
+    if folded:
+        mirror = _mirror_index(lattice)
+        assert mirror is not None
+        half = np.flatnonzero(lattice.centres[:, 1] > 0)
+        a = _influence(lattice, lattice.centres[half], wall_x)
+        a = a[:, half] + a[:, mirror[half]]
+    else:
+        a = _influence(lattice, lattice.centres, wall_x)
+    lu = scipy.linalg.lu_factor(a, overwrite_a=True, check_finite=False)
+    _FACTORED[key] = lu
+    if len(_FACTORED) > _FACTORED_KEEP:
+        _FACTORED.popitem(last=False)
+    return lu
+
+
 def added_mass_matrix(lattice: PanelLattice, shapes: ArrayLike, density: float, *,
                       wall_x: float | None = None) -> FloatArray:
     """Added-mass matrix (kg, or kg m^2 for rotations) of normal-velocity shapes.
@@ -295,6 +329,8 @@ def added_mass_matrix(lattice: PanelLattice, shapes: ArrayLike, density: float, 
     Where the lattice and every shape are symmetric about y = 0 (a fin bending along its
     length), the problem is folded onto the half plate (half the rows, an 8 times cheaper solve).
     """
+    import scipy.linalg
+
     rho = check_finite("fluid.density", density, positive=True, unit="kg/m^3")
     w = np.asarray(shapes, dtype=float)
     one = w.ndim == 1
@@ -309,12 +345,10 @@ def added_mass_matrix(lattice: PanelLattice, shapes: ArrayLike, density: float, 
     mirror = _mirror_index(lattice)
     if mirror is not None and np.allclose(w, w[mirror], rtol=1e-12, atol=0.0):
         half = np.flatnonzero(lattice.centres[:, 1] > 0)
-        a = _influence(lattice, lattice.centres[half], wall_x)
-        a_half = a[:, half] + a[:, mirror[half]]
-        g = np.linalg.solve(a_half, w[half])
+        g = scipy.linalg.lu_solve(_factored(lattice, wall_x, True), w[half])
         m = 2 * rho * (w[half] * s[half, None]).T @ g
     else:
-        g = np.linalg.solve(_influence(lattice, lattice.centres, wall_x), w)
+        g = scipy.linalg.lu_solve(_factored(lattice, wall_x, False), w)
         m = rho * (w * s[:, None]).T @ g
     m = 0.5 * (m + m.T)
     return np.asarray(m[0, 0] if one else m)
