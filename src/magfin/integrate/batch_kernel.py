@@ -50,6 +50,7 @@ from magfin.integrate.dop853_step import (
     potential,
     stage_state,
 )
+from magfin.integrate.numba_blas import preload_cython_blas
 
 # the record's layout is the kernel's: its users read it here (bk.S_X, bk.P_K, ...)
 from magfin.integrate.trajectory_record import (  # noqa: F401
@@ -96,6 +97,10 @@ from magfin.integrate.trajectory_record import (  # noqa: F401
     record_plain,
     start_row,
 )
+
+# before numba loads its CPU target (the first call of a kernel): scipy.linalg's cython_blas
+# without the rest of scipy.linalg (0.2 s of a cold process; see magfin.integrate.numba_blas)
+preload_cython_blas()
 
 #: Trajectories one thread advances in lock-step: the length of the attempt loop that the
 #: compiler vectorises (benchmarks/bench_sweep.py measures the choice).

@@ -5,16 +5,18 @@ independent tasks can use :func:`scheduler_client` and :func:`map_tasks`.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, as_completed
 from contextlib import contextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from magfin.core.errors import MagfinError, check_finite
 from magfin.core.progress import ProgressCallback, report
 from magfin.core.workers import die_with_parent
+
+if TYPE_CHECKING:
+    from concurrent.futures import ProcessPoolExecutor
 
 _SCHEDULERS = "auto, processes, local, dask or tcp://HOST:PORT"
 
@@ -166,6 +168,9 @@ def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
     n = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise MagfinError("workers", workers, "an integer >= 1")
+    import multiprocessing  # with concurrent.futures.process: only for a pool
+    from concurrent.futures import ProcessPoolExecutor
+
     return ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
                                initializer=die_with_parent, initargs=(os.getpid(),))
 
