@@ -65,6 +65,7 @@ def cheap_report(monkeypatch: pytest.MonkeyPatch, figures: int = 1) -> None:
     # the sections of the design alone run in this process, so that they can be replaced
     monkeypatch.setattr(report, "WORKER_INLINE", True)
     monkeypatch.setattr(extensions, "fluid_section", empty)
+    monkeypatch.setattr(extensions, "controllers_section", empty)
     monkeypatch.setattr(tolerance_section, "tolerance_section", empty)
     monkeypatch.setattr(firmware_section, "firmware_section", empty)
 

@@ -220,7 +220,7 @@ def _comparable(name: str, data: bytes) -> bytes:
     if not name.endswith(".svg"):
         return data
     data = re.sub(rb"<dc:date>[^<]*</dc:date>", b"", data)
-    return re.sub(rb'(id="|#)[A-Za-z]?[0-9a-f]{8,}', rb"\1ID", data)
+    return re.sub(rb'(id="|#)[A-Za-z]*[0-9a-f]{8,}', rb"\1ID", data)
 
 
 def test_the_steps_that_ignore_the_coils_electrics_do_not_depend_on_them(

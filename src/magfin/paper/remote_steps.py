@@ -49,6 +49,9 @@ class RemoteSection:
         File stem of its figure.
     what : str
         What its files hold, for the report's file list.
+    remote : bool
+        Compute it in the second process (else in the first, when its step comes: the split
+        that balances the two processes' CPU-seconds, ``benchmarks/bench_reproduce.py``).
     """
 
     label: str
@@ -57,19 +60,24 @@ class RemoteSection:
     stem: str
     figure: str
     what: str
+    remote: bool = True
 
 
 #: The sections of the design alone, in the order the worker computes them.
 SECTIONS = (
+    RemoteSection("controllers compared", "controllers",
+                  "magfin.paper.extensions:controllers_section", "controllers", "controllers",
+                  "controllers x damping ratios"),
     RemoteSection("force laws", "force_laws", "magfin.paper.extensions:laws_section",
-                  "force_laws", "dipole_error", "the design under both force laws"),
+                  "force_laws", "dipole_error", "the design under both force laws",
+                  remote=False),
     RemoteSection("fin in water", "fluid", "magfin.paper.extensions:fluid_section", "fluid",
                   "fluid", "the fin in water beside the paper's stand-in"),
     RemoteSection("tolerances", "tolerance", "magfin.paper.tolerance_section:tolerance_section",
                   "tolerance", "tolerance", "the design under manufacturing spreads"),
     RemoteSection("controller as firmware", "firmware",
                   "magfin.paper.firmware_section:firmware_section", "firmware", "firmware",
-                  "the law as C at 1 kHz against the continuous law"),
+                  "the law as C at 1 kHz against the continuous law", remote=False),
 )
 
 
@@ -238,8 +246,9 @@ class Worker:
         """
         for spec in specs:
             args = (spec, design, str(self.staging))
-            self.pending[spec.label] = (_Deferred(section_files, args) if self.inline else
-                                        self._start().apply_async(section_files, args))
+            self.pending[spec.label] = (
+                _Deferred(section_files, args) if self.inline or not spec.remote else
+                self._start().apply_async(section_files, args))
 
     def get(self, label: str) -> Timed | None:
         """The result submitted under ``label`` (waiting for it), or None if none was.

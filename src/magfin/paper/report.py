@@ -51,7 +51,6 @@ from magfin.paper.run_state import RunState
 from magfin.paper.section_cache import SectionCache
 from magfin.paper.sections import (
     CONTROL_STEP,
-    CONTROLLERS_STEP,
     DYNAMICS_FIGURES,
     backbone_section,
     check_reference_amplitude,
@@ -59,7 +58,6 @@ from magfin.paper.sections import (
     dynamics_section,
     figure_assumptions,
     start_control,
-    trackable,
 )
 from magfin.paper.tables import (
     Assumption,
@@ -71,42 +69,7 @@ from magfin.paper.tables import (
 from magfin.studies.schematic import TAIL_FRACTION
 
 if TYPE_CHECKING:
-    from magfin.paper.extensions import Section
-
-
-# The sections beyond the paper are imported when their step runs: a run whose steps all come
-# from the section cache does not load them (matplotlib, the fluid and control studies).
-def controllers_section(design: Design, table: Any) -> Section:
-    """:func:`magfin.paper.extensions.controllers_section`.
-
-    Parameters
-    ----------
-    design : Design
-        The design.
-    table : ComparisonTable
-        The laws compared.
-
-    Returns
-    -------
-    Section
-    """
-    from magfin.paper.extensions import controllers_section as section
-
-    return section(design, table)
-
-
-def record(run: RunState, key: str, section: Section, *, stem: str, figure: str,
-           what: str) -> None:
-    """:func:`magfin.paper.extensions.record`.
-
-    Parameters
-    ----------
-    run, key, section, stem, figure, what
-        As :func:`magfin.paper.extensions.record`.
-    """
-    from magfin.paper.extensions import record as put
-
-    put(run, key, section, stem=stem, figure=figure, what=what)
+    pass
 
 
 PAPER = ('J. P. Carbajal and N. Kuppuswamy, "Magneto-mechanical actuation model for fin-based '
@@ -183,22 +146,13 @@ WORKER_INLINE = False
 EXTENSION_FIGURES = ("dipole_error", "controllers", "fluid", "tolerance")
 
 
-def _controllers(run: RunState, compared: Timed | None) -> None:
-    """The controllers compared, from the worker's table; a design that cannot be tracked gets
-    the section's note saying why (the worker was not started for it)."""
-    if compared is None and trackable(run):
-        return  # no worker although the design can be tracked: runs were switched off
-    record(run, "controllers",
-           controllers_section(run.design, None if compared is None else compared.value),
-           stem="controllers", figure="controllers", what="controllers x damping ratios")
-
-
 def _remote(run: RunState, worker: Worker, spec: RemoteSection) -> None:
     """Record a section the worker computed (see :mod:`magfin.paper.remote_steps`)."""
     result = worker.get(spec.label)
     assert result is not None  # submitted when not cached, and only then is this step run
     record_section(run, spec, result, worker.staging)
-    run.worker_timings[spec.label] = (result.cpu, result.wall)
+    if spec.remote and not worker.inline:
+        run.worker_timings[spec.label] = (result.cpu, result.wall)
 
 
 def _status(run: RunState) -> None:
@@ -374,8 +328,8 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
             sections = SectionCache(design_to_toml(design), enabled=cache, ignores=IGNORES)
             # what the cache does not hold goes to the second process first, so that it runs
             # while this one draws the paper's figures
-            start_control(run, worker, table=not sections.has(CONTROL_STEP),
-                          compared=not sections.has(CONTROLLERS_STEP))
+            if not sections.has(CONTROL_STEP):
+                start_control(run, worker)
             worker.sections([s for s in SECTIONS if not sections.has(s.label)], design)
 
             steps = report_steps(run, worker)
@@ -446,7 +400,6 @@ def report_steps(run: RunState, worker: Worker) -> list[tuple[str, Callable[[], 
         ("backbone table", lambda: backbone_section(run)),
         ("stability map and forced response", lambda: dynamics_section(run)),
         (CONTROL_STEP, lambda: control_section(run, controlled(CONTROL_STEP))),
-        (CONTROLLERS_STEP, lambda: _controllers(run, controlled(CONTROLLERS_STEP))),
         *[(s.label, lambda s=s: _remote(run, worker, s)) for s in SECTIONS],
         ("assumptions", lambda: _assumptions(run)),
     ]

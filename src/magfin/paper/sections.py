@@ -29,9 +29,8 @@ from magfin.paper.tables import (
 )
 from magfin.studies.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable
 
-#: The steps whose closed-loop runs go to the second process.
+#: The step whose closed-loop runs go to the second process.
 CONTROL_STEP = "closed loop, coils and Fig. 6"
-CONTROLLERS_STEP = "controllers compared"
 
 #: Where the report's digest of the backbone table samples it, as fractions of the distance to
 #: the separatrix (the CSV holds every point).
@@ -78,11 +77,9 @@ def trackable(run: RunState) -> bool:
     return run.analysis.center is not None and run.amplitude_problem is None
 
 
-def start_control(run: RunState, worker: Worker, *, table: bool = True,
-                  compared: bool = True) -> None:
-    """Submit the closed-loop runs to the report's second process (if the design can be
-    tracked): the PID runs and coil sizing (``table``), then the controllers compared
-    (``compared``). They run while the first process draws the figures.
+def start_control(run: RunState, worker: Worker) -> None:
+    """Submit the closed-loop PID runs and coil sizing to the report's second process (if the
+    design can be tracked): they run while the first process draws the figures.
 
     Parameters
     ----------
@@ -90,16 +87,10 @@ def start_control(run: RunState, worker: Worker, *, table: bool = True,
         The running report.
     worker : Worker
         The report's second process.
-    table, compared : bool
-        Which of the two to submit (one the section cache holds is not).
     """
-    if not trackable(run):
-        return
-    if table:
+    if trackable(run):
         worker.call(CONTROL_STEP, "magfin.studies.solenoid:turns_versus_damping", run.design,
                     DEFAULT_AMPLITUDE)
-    if compared:
-        worker.call(CONTROLLERS_STEP, "magfin.paper.extensions:controller_table", run.design)
 
 
 def control_section(run: RunState, pending: Timed | None) -> None:
