@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +21,7 @@ from magfin.integrate.batch import integrate_batch
 from magfin.io.datasets import netcdf_engine, write_dataset
 from magfin.physics.model import Model
 from magfin.studies.schedulers import process_pool, scheduler_client
-from magfin.studies.sweep import sweep
+from magfin.studies.sweep import sweep, sweep_table
 from magfin.studies.sweep_grid import parameter_grid, parse_vary
 from magfin.studies.sweep_points import PointSettings
 
@@ -271,3 +273,28 @@ def test_auto_scheduler_by_the_size_of_the_work(capsys: pytest.CaptureFixture[st
     code, out, _ = run_cli(capsys, "sweep", "--vary", "initial_position=0.001:0.002:10",
                            "--t-end", "0.5", "--json")
     assert code == 0 and json.loads(out)["scheduler"] == "local"
+
+
+def test_dataset_is_the_one_xarray_builds_from_the_table(model: Model) -> None:
+    # to_dataset builds its variables on xarray's fast path (no probe of other array types):
+    # the same Dataset as xarray's own construction from (dims, values, attrs), dtypes included,
+    # and dask.array not imported for it (checked in a fresh process, where nothing else has)
+    table = sweep_table(model, np.linspace(-2e-3, 2e-3, 3), [0.0, 0.1], 0.2,
+                        parameters={"k": [model.k, 1.2 * model.k]}, quantities="final_state,"
+                        "equilibria,frequency", tolerance=1e-6)
+    built = xr.Dataset({n: (d, v, {"units": u}) for n, (d, v, u) in table.data.items()},
+                       coords={n: (n, v, {"units": u}) for n, (v, u) in table.coords.items()},
+                       attrs=dict(table.attrs))
+    got = table.to_dataset()
+    xr.testing.assert_identical(got, built)
+    assert {n: got[n].dtype for n in got.variables} == {n: built[n].dtype
+                                                        for n in built.variables}
+    script = ("import sys, numpy as np\n"
+              "from magfin.design.files import paper_design\n"
+              "from magfin.studies.sweep import sweep_table\n"
+              "t = sweep_table(paper_design(), np.array([1e-3]), [0.0], 0.05, tolerance=1e-6)\n"
+              "t.to_dataset()\n"
+              "print('dask.array' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=600, check=True).stdout
+    assert out.strip() == "False"

@@ -38,6 +38,7 @@ from magfin.core.jsonutil import clean
 from magfin.dynamics.equilibria import EquilibriumAnalysis, analyse
 from magfin.dynamics.simulate import DEFAULT_CONTACT
 from magfin.integrate import batch_kernel as bk
+from magfin.integrate import numpy_steps as ns
 from magfin.integrate.kernel_inputs import chunks, power_law_constants, step_parameters
 from magfin.physics.contact import Contact, contact_positions
 from magfin.physics.energetics import energy
@@ -411,8 +412,8 @@ def _run_numpy(model: Model, x0: NDArray[np.float64], v0: NDArray[np.float64],
     X, V, T = x0.copy(), v0.copy(), np.zeros(n)
     FV = acc(X, V)
     H0, H = np.empty(n), np.empty(n)
-    bk.start_all(S, X, V, FV, p, grid, gx, gv, H0)
-    bk.first_steps(X, V, FV, acc(X + H0 * V, V + H0 * FV), H0, p, H)
+    ns.start_all(S, X, V, FV, p, grid, gx, gv, H0)
+    ns.first_steps(X, V, FV, acc(X + H0 * V, V + H0 * FV), H0, p, H)
     rejected = np.zeros(n, dtype=bool)
     done = np.zeros(n, dtype=bool)
     FX = V.copy()
@@ -420,15 +421,15 @@ def _run_numpy(model: Model, x0: NDArray[np.float64], v0: NDArray[np.float64],
         idx = np.flatnonzero(~done)
         if idx.size == 0:
             break
-        bk.clip_steps(idx, T, H, p)
+        ns.clip_steps(idx, T, H, p)
         m = idx.size
         Kx, Kv = np.empty((m, bk.N_EXT)), np.empty((m, bk.N_EXT))
         Kx[:, 0], Kv[:, 0] = FX[idx], FV[idx]
         xs_, vs_ = np.empty(m), np.empty(m)
         for s in range(1, bk.N_EXT):
-            bk.stage_inputs(s, idx, X, V, H, Kx, Kv, xs_, vs_)
+            ns.stage_inputs(s, idx, X, V, H, Kx, Kv, xs_, vs_)
             Kx[:, s], Kv[:, s] = vs_, acc(xs_, vs_)
-        bk.finish_attempts(idx, S, T, X, V, FX, FV, H, rejected, Kx, Kv, p, grid, gx, gv,
+        ns.finish_attempts(idx, S, T, X, V, FX, FV, H, rejected, Kx, Kv, p, grid, gx, gv,
                            done)
     S[:, bk.S_ENERGY_DRIFT] = energy(model, S[:, bk.S_X], S[:, bk.S_V]) - energy(model, x0, v0)
 

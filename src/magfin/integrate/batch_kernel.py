@@ -17,9 +17,12 @@ loop of :mod:`magfin.integrate.dop853_block`; for any other exponent or number o
 
 The dense output costs three extra stages (and, in the compiled kernel, which does not keep a
 step's stages, those stages again), so it is built only for steps that contain something to
-locate: a grid time, an upward crossing of the reference position (for the period), a turning
-point (v = 0, for the extremes), a contact or an escape; ``P_ORBIT = 0`` drops the crossings
-and turning points.
+locate: a grid time, the first upward crossing of the reference position (for the period), a
+turning point (v = 0, for the extremes), a contact or an escape; ``P_ORBIT = 0`` drops the
+crossings and turning points. The later crossings are only counted, and the step of the latest
+kept, until the run ends: the period needs only the last one's time, which
+:func:`locate_last_crossing` then takes from that step's dense output (the same numbers as
+locating every crossing, at one dense output per run instead of one per period).
 
 Caching: the functions are compiled with ``cache=True`` when numba finds a writable cache
 directory (next to this file, else numba's user-wide cache, or ``NUMBA_CACHE_DIR`` if set); when
@@ -45,6 +48,7 @@ from magfin.integrate.dop853_step import (
     error_norm,
     initial_h,
     initial_h0,
+    locate,
     min_step,
     new_state,
     potential,
@@ -225,6 +229,30 @@ def slot_start(j: int, x: float, v: float, p: np.ndarray, cs: np.ndarray, xs: np
     REJ[j] = False
 
 
+@jit(inline="always")
+def locate_last_crossing(j: int, PC: np.ndarray, SL: np.ndarray, p: np.ndarray, paper: bool,
+                         cs: np.ndarray, xs: np.ndarray, IN1: np.ndarray, FD1: np.ndarray,
+                         Fx: np.ndarray, Fv: np.ndarray) -> None:
+    """The time of the upward crossing in the step kept in column ``j`` of PC (rows t, h, x,
+    v, f0 = (v, a), x and v at its end, a there) into ``SL[j, S_CROSS_LAST]``: the step's dense
+    output (three more stages) and the root :func:`magfin.integrate.trajectory_record.record`
+    finds."""
+    k, g, dr, a = p[P_K], p[P_GAMMA], p[P_DRAG], p[P_ALPHA]
+    t, h, x, v = PC[0, j], PC[1, j], PC[2, j], PC[3, j]
+    IN1[IN_X, 0] = x
+    IN1[IN_V, 0] = v
+    IN1[IN_H, 0] = h
+    IN1[IN_FX, 0] = PC[4, j]
+    IN1[IN_FV, 0] = PC[5, j]
+    if paper:
+        dense_paper(IN1, FD1, 1, k, g, dr, cs[0], xs[0], cs[1], xs[1])
+    else:
+        dense_general(IN1, FD1, 1, k, g, dr, a, cs, xs)
+    dense_from_sums(x, v, PC[6, j], PC[7, j], PC[4, j], PC[5, j], PC[8, j], h, FD1, 0, Fx, Fv)
+    SL[j, S_CROSS_LAST] = t + locate(Fx, x, p[P_XREF], 0.0, 1.0) * h
+    SL[j, S_NFEV] += N_EXT - N_STAGES - 1
+
+
 def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.ndarray,
                cs_in: np.ndarray, xs_in: np.ndarray, grid_in: np.ndarray, S: np.ndarray,
                gx: np.ndarray, gv: np.ndarray) -> None:
@@ -261,9 +289,15 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
     IN2 = np.empty((N_IN, nb))
     FD = np.empty((8, nb))
     Fx, Fv = np.empty(7), np.empty(7)
+    orbit, xref = p[P_ORBIT] != 0.0, p[P_XREF]
+    PEND = np.zeros(nb, dtype=np.bool_)  # a later crossing's step awaits its location
+    PC = np.empty((9, nb))  # that step: t, h, x, v, f0 = (v, a), x and v at its end, a there
+    IN1 = np.empty((N_IN, 1))
+    FD1 = np.empty((8, 1))
     nxt = first
     for j in range(nb):
         slot_start(j, x0[nxt], v0[nxt], p, cs, xs, grid, SL, GX, GV, IN, T, TN, E0, MS, REJ)
+        PEND[j] = False
         IDX[j] = nxt
         nxt += 1
     active = nb
@@ -312,8 +346,17 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                     SL[j, S_NFEV] += N_EXT - N_STAGES - 1
                     dense_from_sums(x, v, xn, vn, IN[IN_FX, j], IN[IN_FV, j], OUT[OUT_FV, j],
                                     h, FD, q, Fx, Fv)
+                    crossings = SL[j, S_CROSS_N]
                     ended = record(SL, j, t, h, x, v, xn, vn, Fx, Fv, p, grid, GX, GV)
+                    if SL[j, S_CROSS_N] != crossings:  # located here: the latest one
+                        PEND[j] = False
                 else:
+                    if orbit and x < xref <= xn:  # a later crossing: counted, its step kept
+                        SL[j, S_CROSS_N] += 1
+                        PEND[j] = True
+                        PC[0, j], PC[1, j], PC[2, j], PC[3, j] = t, h, x, v
+                        PC[4, j], PC[5, j] = IN[IN_FX, j], IN[IN_FV, j]
+                        PC[6, j], PC[7, j], PC[8, j] = xn, vn, OUT[OUT_FV, j]
                     record_plain(SL, j, t + h, xn, vn)
                 if not ended:
                     tn = TN[j]
@@ -335,6 +378,9 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                         IN[IN_H, j] = TN[j] - tn
             if not ended:
                 continue
+            if PEND[j]:
+                locate_last_crossing(j, PC, SL, p, paper, cs, xs, IN1, FD1, Fx, Fv)
+                PEND[j] = False
             SL[j, S_ENERGY_DRIFT] = (0.5 * SL[j, S_V] ** 2 + potential(SL[j, S_X], k, a, cs, xs)
                                      - E0[j])
             SL[j, S_NFEV] += N_STAGES * (SL[j, S_STEPS] + SL[j, S_REJECTED])
@@ -345,6 +391,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
             if nxt < last:
                 slot_start(j, x0[nxt], v0[nxt], p, cs, xs, grid, SL, GX, GV, IN, T, TN, E0, MS,
                            REJ)
+                PEND[j] = False
                 IDX[j] = nxt
                 nxt += 1
             else:
@@ -359,6 +406,8 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                     IN[:, w] = IN[:, j]
                     T[w], TN[w], E0[w], MS[w] = T[j], TN[j], E0[j], MS[j]
                     REJ[w], IDX[w] = REJ[j], IDX[j]
+                    PEND[w] = PEND[j]
+                    PC[:, w] = PC[:, j]
                     SL[w, :] = SL[j, :]
                     GX[w, :] = GX[j, :]
                     GV[w, :] = GV[j, :]
@@ -408,86 +457,3 @@ def _kernel_serial(x0: np.ndarray, v0: np.ndarray, p: np.ndarray, cs: np.ndarray
 #: and signature, not by ``parallel``, and would hand one version's machine code to the other.
 kernel_parallel = jit(parallel=True)(_kernel_parallel)
 kernel_serial = jit(nogil=True)(_kernel_serial)
-
-
-@jit()
-def finish_attempts(idx: np.ndarray, S: np.ndarray, T: np.ndarray, X: np.ndarray,
-                    V: np.ndarray, FX: np.ndarray, FV: np.ndarray, H: np.ndarray,
-                    REJ: np.ndarray, Kx: np.ndarray, Kv: np.ndarray, p: np.ndarray,
-                    grid: np.ndarray, gx: np.ndarray, gv: np.ndarray, done: np.ndarray) -> None:
-    """The numpy backend's per-attempt bookkeeping, with the kernel's own step functions.
-
-    ``Kx, Kv`` (len(idx), 16) hold all stages (extended ones included) of each active
-    trajectory's attempt with step ``H``; accepted steps are recorded (and their last stage kept
-    in ``FX, FV`` as the next step's first), rejected ones shrink ``H``.
-    """
-    Fx = np.empty(7)
-    Fv = np.empty(7)
-    for j in range(idx.size):
-        i = idx[j]
-        x, v, h = X[i], V[i], H[i]
-        kx = Kx[j]
-        kv = Kv[j]
-        xn, vn = new_state(x, v, kx, kv, h)
-        err = error_norm(x, v, xn, vn, kx, kv, h, p[P_ATOL_X], p[P_ATOL_V], p[P_RTOL])
-        accepted, h_next = control(err, h, REJ[i])
-        S[i, S_NFEV] += N_EXT
-        if not accepted:
-            REJ[i] = True
-            S[i, S_REJECTED] += 1
-            H[i] = h_next
-            if h_next < min_step(T[i]):
-                S[i, S_STATUS] = STATUS_FAILED
-                done[i] = True
-            continue
-        REJ[i] = False
-        dense(kx, kv, h, x, v, xn, vn, Fx, Fv)
-        stop = record(S, i, T[i], h, x, v, xn, vn, Fx, Fv, p, grid, gx, gv)
-        T[i] = T[i] + h
-        X[i], V[i] = xn, vn
-        FX[i], FV[i] = kx[N_STAGES], kv[N_STAGES]
-        H[i] = h_next
-        if stop or T[i] >= p[P_TEND] or S[i, S_STEPS] >= p[P_MAX_STEPS]:
-            done[i] = True
-            if not stop and T[i] < p[P_TEND]:
-                S[i, S_STATUS] = STATUS_FAILED
-
-
-@jit()
-def start_all(S: np.ndarray, X: np.ndarray, V: np.ndarray, FV: np.ndarray, p: np.ndarray,
-              grid: np.ndarray, gx: np.ndarray, gv: np.ndarray, H0: np.ndarray) -> None:
-    """numpy backend: summary rows at t = 0 and the trial steps h0, given f0 = (V, FV)."""
-    for i in range(X.size):
-        start_row(S, i, X[i], V[i], grid, gx, gv)
-        H0[i] = initial_h0(X[i], V[i], V[i], FV[i], p[P_TEND], p[P_ATOL_X], p[P_ATOL_V],
-                           p[P_RTOL])
-        S[i, S_NFEV] = 2
-
-
-@jit()
-def first_steps(X: np.ndarray, V: np.ndarray, FV: np.ndarray, F1V: np.ndarray, H0: np.ndarray,
-                p: np.ndarray, H: np.ndarray) -> None:
-    """numpy backend: the initial steps, given f1 at y + h0 f0."""
-    for i in range(X.size):
-        H[i] = initial_h(X[i], V[i], V[i], FV[i], V[i] + H0[i] * FV[i], F1V[i], H0[i],
-                         p[P_TEND], p[P_ATOL_X], p[P_ATOL_V], p[P_RTOL], p[P_MAX_STEP])
-
-
-@jit()
-def clip_steps(idx: np.ndarray, T: np.ndarray, H: np.ndarray, p: np.ndarray) -> None:
-    """numpy backend: the step each active trajectory attempts (kernel's min-step and end rule)."""
-    for i in idx:
-        h = min(max(H[i], min_step(T[i])), p[P_MAX_STEP])
-        H[i] = min(T[i] + h, p[P_TEND]) - T[i]
-
-
-@jit()
-def stage_inputs(s: int, idx: np.ndarray, X: np.ndarray, V: np.ndarray, H: np.ndarray,
-                 Kx: np.ndarray, Kv: np.ndarray, xs_out: np.ndarray, vs_out: np.ndarray) -> None:
-    """numpy backend: the states where stage ``s`` is evaluated (stage 12 at the new state)."""
-    for j in range(idx.size):
-        i = idx[j]
-        if s == N_STAGES:
-            xs_out[j], vs_out[j] = new_state(X[i], V[i], Kx[j], Kv[j], H[i])
-        else:
-            xs_out[j], vs_out[j] = stage_state(s, X[i], V[i], Kx[j], Kv[j], H[i])

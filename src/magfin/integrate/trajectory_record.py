@@ -33,11 +33,14 @@ N_PARAMS = 16
 def needs_dense(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: float,
                 vn: float, p: np.ndarray, grid: np.ndarray) -> bool:
     """Whether the accepted step (t, t + h] of summary row ``r`` holds anything the dense
-    output must locate."""
+    output must locate now. An upward crossing of the reference position counts only while
+    none has been recorded: the period needs the first and the last crossing times, so the
+    compiled kernel counts the later ones and locates the last of them once the run ends
+    (:func:`magfin.integrate.batch_kernel.locate_last_crossing`), with the same numbers."""
     gi = int(S[r, S_GRID_INDEX])
     return ((gi < grid.size and grid[gi] <= t + h)
             or xn <= p[P_LO] or xn >= p[P_HI]
-            or (p[P_ORBIT] != 0.0 and ((x < p[P_XREF] <= xn)
+            or (p[P_ORBIT] != 0.0 and ((x < p[P_XREF] <= xn and S[r, S_CROSS_N] == 0)
                                        or (v * vn <= 0.0 and (v != 0.0 or vn != 0.0))))
             or (S[r, S_ESCAPE_T] != S[r, S_ESCAPE_T]
                 and p[P_ESC_LO] <= x <= p[P_ESC_HI] and not p[P_ESC_LO] <= xn <= p[P_ESC_HI]))

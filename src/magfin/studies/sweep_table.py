@@ -126,8 +126,14 @@ class SweepTable:
         """
         import xarray as xr
 
-        coords = {n: (n, v, {"units": u}) for n, (v, u) in self.coords.items()}
-        data = {n: (d, v, {"units": u}) for n, (d, v, u) in self.data.items()}
+        def variable(dims: str | tuple[str, ...], values: NDArray[Any], units: str
+                     ) -> xr.Variable:
+            # plain numpy arrays, as xarray keeps them: its fast path skips the check for other
+            # array types, whose probe of dask imports dask.array (0.4-0.8 s of a cold process)
+            return xr.Variable(dims, np.asarray(values), {"units": units}, fastpath=True)
+
+        coords = {n: variable(n, v, u) for n, (v, u) in self.coords.items()}
+        data = {n: variable(d, v, u) for n, (d, v, u) in self.data.items()}
         return xr.Dataset(data, coords=coords, attrs=dict(self.attrs))
 
 
