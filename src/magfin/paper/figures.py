@@ -19,7 +19,6 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from magfin.design import Design
-from magfin.plotting.style import style
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,7 +48,8 @@ Maker = Callable[[Design], Drawn]
 
 def write_figure(fig: Figure, out_dir: Path, name: str, *, option: str = "--out") -> list[Path]:
     """Save ``fig`` as ``name.png`` and ``name.svg`` in ``out_dir`` (created if missing), each
-    through :func:`magfin.io.writers.write_file`; return the paths.
+    through :func:`magfin.io.writers.write_file`; return the paths. Both come from one layout
+    (:func:`magfin.plotting.render.render`).
 
     Parameters
     ----------
@@ -66,18 +66,13 @@ def write_figure(fig: Figure, out_dir: Path, name: str, *, option: str = "--out"
     -------
     list of Path
     """
-    import io
-
     from magfin.io.writers import write_file
+    from magfin.plotting.render import render
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    with style():
-        for ext in ("png", "svg"):
-            buf = io.BytesIO()
-            fig.savefig(buf, format=ext)
-            paths.append(write_file(out_dir / f"{name}.{ext}", buf.getvalue(), option=option))
-    return paths
+    png, svg = render(fig)
+    return [write_file(out_dir / f"{name}.png", png, option=option),
+            write_file(out_dir / f"{name}.svg", svg, option=option)]
 
 
 def _list(a: Any) -> Any:

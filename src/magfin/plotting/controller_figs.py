@@ -37,7 +37,7 @@ def _lines(table: ComparisonTable, axes: tuple[Axes, Axes, Axes]) -> None:
             ax.plot(qs, values[:, k], color=COLOURS[i % len(COLOURS)],
                     marker=MARKERS[i % len(MARKERS)], ms=3.5, label=name)
     for ax in axes:
-        ax.set_xlabel("damping ratio $Q$ (–)")
+        ax.set_xlabel("damping ratio Q (–)")
 
 
 def _bars(table: ComparisonTable, axes: tuple[Axes, Axes, Axes]) -> None:

@@ -6,7 +6,16 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from magfin.dynamics.equilibria import FixedPoint
-from magfin.plotting.style import CENTER, MM, PAGE, REFERENCE, SADDLE, new_figure, styled
+from magfin.plotting.style import (
+    CENTER,
+    MM,
+    PAGE,
+    REFERENCE,
+    SADDLE,
+    new_figure,
+    styled,
+    superscript,
+)
 from magfin.studies.portraits import Fig2Data
 
 _MULTIPLE = {2: "double", 3: "triple", 4: "quadruple"}
@@ -54,7 +63,7 @@ def plot_fig2(data: Fig2Data) -> Figure:
     poly_ax = fig.add_subplot(grid[:, 0])
     # eq. (6)/k in units of x0^9; the force balance F(x)/k in mm
     scale = data.x0**9 if data.paper_form else 1.0 / MM
-    unit = "m$^5$" if data.alpha == 4 else f"m$^{{{data.alpha + 1:g}}}$"
+    unit = "m" + superscript(f"{data.alpha + 1:g}")
     for i, p in enumerate(data.panels):
         color = f"C{i}"
         label = f"{p.relative:.2f}× crit.{_sense(data, p.relative)} ({p.c_over_k:.3g} {unit})"

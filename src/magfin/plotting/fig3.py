@@ -58,7 +58,7 @@ def plot_fig3(data: Fig3Data) -> Figure:
                        ls="--", lw=0.8)
         for i, (a, f) in enumerate(zip(data.amplitudes, data.frequency_hz, strict=True)):
             c = CYCLE[i % len(CYCLE)]
-            label = f"$A$ = {MM * a:.3g} mm, {f:.3f} Hz"
+            label = f"A = {MM * a:.3g} mm, {f:.3f} Hz"
             ax_ph.plot(MM * data.x[i], MM * data.v[i], color=c)
             ax_ph.plot([MM * (data.center + a)], [0.0], "o", color=c, ms=3)
             ax_t.plot(data.t, MM * data.x[i], color=c, label=label)
@@ -66,13 +66,13 @@ def plot_fig3(data: Fig3Data) -> Figure:
             ax_ph.plot([MM * s for s in data.saddles], [0.0] * len(data.saddles), "x",
                        color=SADDLE, ms=5, mew=1.2, label="saddles")
         ax_ph.plot([MM * data.center], [0.0], "+", color=CENTER, ms=6, mew=1.2, label="center")
-        ax_ph.set_xlabel("fin displacement $x$ (mm)")
-        ax_ph.set_ylabel("velocity $v$ (mm/s)")
+        ax_ph.set_xlabel("fin displacement x (mm)")
+        ax_ph.set_ylabel("velocity v (mm/s)")
         ax_ph.set_title("phase space (released at rest)")
         ax_ph.legend(loc="upper center", ncol=3, fontsize=6, bbox_to_anchor=(0.5, -0.2))
         ax_t.axhline(MM * data.center, color=REFERENCE, lw=0.5)
-        ax_t.set_xlabel("time $t$ (s)")
-        ax_t.set_ylabel("fin displacement $x$ (mm)")
+        ax_t.set_xlabel("time t (s)")
+        ax_t.set_ylabel("fin displacement x (mm)")
         ax_t.set_xlim(data.t[0], data.t[-1])
         ax_t.set_title(f"time series: {_trend(data.frequency_hz)}")
         ax_t.legend(loc="upper center", ncol=3, fontsize=6, bbox_to_anchor=(0.5, -0.2))
