@@ -216,7 +216,6 @@ KNOWN_UNTYPED: set[str] = {
     "magfin.control.loop.assemble_run: controller",
     "magfin.control.loop.run_pid: periods",
     "magfin.fluid.hydrodynamics.moving_mass: fin",
-    "magfin.paper.report.record: run",
     "magfin.structure.flexible_fin.reduce_fin: fin",
     "magfin.studies.water_design.FlexibleDesign: magnets",
     "magfin.studies.water_design.FlexibleDesign: name",

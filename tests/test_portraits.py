@@ -52,10 +52,13 @@ def test_fig5_annihilation_is_a_saddle_node(model: Model) -> None:
 def test_fig5_center_moves_towards_stronger_magnet(model: Model) -> None:
     d = fig5_data(model, n=21)
     s = d.delta_c
-    ok = np.isfinite(s.centers) & (s.values != 0)
+    # the middle sample is Delta c = 0 up to the rounding of p0 + dp/2 (1e-16 of the span)
+    zero = int(np.argmin(np.abs(s.values)))
+    assert abs(float(s.values[zero])) <= 1e-12 * float(np.ptp(s.values))
+    ok = np.isfinite(s.centers) & (np.arange(len(s.values)) != zero)
     assert np.all(np.sign(s.centers[ok]) == np.sign(s.values[ok]))
-    # at Delta c = 0 the center is the origin, up to brentq's 1e-16 m
-    assert abs(float(s.centers[s.values == 0][0])) <= 1e-15
+    # there the center is the origin, up to brentq's 1e-16 m
+    assert abs(float(s.centers[zero])) <= 1e-15
     np.testing.assert_allclose(s.centers[ok], -s.centers[ok][::-1], atol=1e-15)
 
 

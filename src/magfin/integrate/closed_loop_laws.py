@@ -151,7 +151,7 @@ def feedforward_law(center: float, amplitude: float, omega: float, phase: float,
 
     Parameters
     ----------
-    center, amplitude, omega, phase, kp, ki, kd
+    center, amplitude, omega, phase, kp, ki, kd : float
         As :func:`pid_law` (m, m, rad/s, rad, s^-2, s^-3, s^-1).
     model : Model
         The controller's model of the plant.
@@ -200,8 +200,14 @@ def energy_law(model: Model, target: float, scale: float, rate: float, max_accel
 
     Parameters
     ----------
-    model, target, scale, rate, max_accel, compensate
-        As :func:`energy_values` (-, J/kg, J/kg, s^-1, m s^-2, -).
+    model : Model
+        The controller's model of the plant.
+    target, scale, rate : float
+        As :func:`energy_values` (J/kg, J/kg, s^-1).
+    max_accel : float or None
+        As :func:`energy_values` (m s^-2).
+    compensate : bool
+        As :func:`energy_values`.
 
     Returns
     -------
@@ -217,7 +223,7 @@ def linearizing_law(center: float, amplitude: float, omega: float, phase: float,
 
     Parameters
     ----------
-    center, amplitude, omega, phase
+    center, amplitude, omega, phase : float
         The reference (m, m, rad/s, rad).
     kp, kd : float
         The linear law's gains (s^-2, s^-1).

@@ -48,6 +48,8 @@ class ScaledFamily:
         L, the unit of xi.
     force_scale : float, m s^-2
         k L, the unit of the scaled force.
+    kept : dict of float to Model
+        The models built so far by pi (:meth:`model`; at most :data:`KEEP`), not compared.
     """
 
     family: Family
