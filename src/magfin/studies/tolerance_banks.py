@@ -183,7 +183,8 @@ class LawBank:
         sign = np.sign(d)
         for k, law in enumerate(self.laws):
             out = out + w[..., k] * law.force(sign * (shift + self.touch[k]), order)
-        # inside the build's contact the law is its continuation c g(1) |d|^-4 (CylinderLaw)
+        # inside the build's contact the law is its continuation c g(1) |d|^-4 (CylinderLaw's;
+        # magpylib's A/d^4 matched at its table's near end)
         inside = ad < np.sum(w * self.contact, axis=-1)
         if np.any(inside):
             q = np.sum(w * self.inner, axis=-1)
@@ -243,6 +244,18 @@ def _touch(law: ForceLaw) -> float:
     return (getattr(law, "length", 0.0) + getattr(law, "length_fin", 0.0)) / 2
 
 
+def _contact(law: ForceLaw) -> float:
+    """A law's contact distance (m): the exact law's, or the near end of magpylib's table (its
+    span's end nearest the magnet; it continues as A/d^4 inside it); 0 for point laws."""
+    c = getattr(law, "contact", None)
+    if c is not None:
+        return float(c)
+    span, pos = getattr(law, "span", None), getattr(law, "position", None)
+    if span is None or pos is None:
+        return 0.0
+    return float(min(abs(s - pos) for s in span))
+
+
 def make_bank(design: Design, dims: tuple[Dimension, ...], term: int, cols: tuple[int, ...],
               ranges: list[tuple[float, float]], position: float, contact: float,
               seed: int = 0, *, nodes: tuple[int, ...] = BANK_NODES,
@@ -292,8 +305,7 @@ def make_bank(design: Design, dims: tuple[Dimension, ...], term: int, cols: tupl
         points = tuple(cheb_points(lo, hi, n) for lo, hi in ranges)
         laws = tuple(_law(design, dims, cols, p, term) for p in product(*points))
         touch = np.array([_touch(w) for w in laws])
-        # a law without a contact (magpylib's continues inside its table itself) has no inner
-        cont = np.array([float(getattr(w, "contact", 0.0)) for w in laws])
+        cont = np.array([_contact(w) for w in laws])
         inner = np.array([-float(w.force(np.sign(-position) * c)) * c**4 * np.sign(-position)
                           if c > 0 else 0.0 for w, c in zip(laws, cont, strict=True)])
         bank = LawBank(term, cols, points, laws, tuple(ranges), touch, cont, inner)
@@ -302,7 +314,7 @@ def make_bank(design: Design, dims: tuple[Dimension, ...], term: int, cols: tupl
         w = bank.weights(values)
         err = 0.0
         for k, ref in enumerate(refs):
-            gaps = np.sign(-position) * (float(getattr(ref, "contact", contact)) + rel)
+            gaps = np.sign(-position) * ((_contact(ref) or contact) + rel)
             for order in (0, 1, 2):
                 f = bank.force(np.broadcast_to(w[k], (gaps.size, w.shape[1])), gaps, order)
                 g = ref.force(gaps, order)

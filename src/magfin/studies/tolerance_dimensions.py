@@ -144,7 +144,9 @@ def build(design: Design, dims: tuple[Dimension, ...], values: FloatArray) -> De
     the parts' changes (magnets' positions and sizes, beam, fin magnet, mass) made together in
     one validated :meth:`Design.replace` (so that no intermediate design is refused: a longer
     magnet and a shorter fin magnet may be fine together), then the model constants' overrides
-    (k, c1, c2) one by one.
+    (k, c1, c2) one by one. On a design whose mass is computed from its parts a ``mass``
+    dimension is a factor on the build's own parts' mass (``value / nominal``): a thicker beam
+    still weighs more, and the mass's own error (glue, a magnet's density) comes on top.
 
     Parameters
     ----------
@@ -181,6 +183,12 @@ def build(design: Design, dims: tuple[Dimension, ...], values: FloatArray) -> De
             parts["mass"] = val
         else:
             rest.append((d, val))
+    if "mass" in parts and design.mass_parts is not None:
+        # a design whose mass is its parts': the sampled mass is that of this build's parts
+        # times the spread's factor (the dipole law: the mass alone, no magnet table)
+        own = design.replace(force_law="dipole", magnets=tuple(mags),
+                             **{k: v for k, v in parts.items() if k != "mass"}).mass
+        parts["mass"] = parts["mass"] * own / design.mass
     out = design.replace(magnets=tuple(mags), **parts)
     for d, val in rest:
         out = d.setter(out, val)

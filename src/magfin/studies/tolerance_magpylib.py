@@ -57,11 +57,13 @@ TILT_NEGLIGIBLE = 1e-12
 #: Builds the study makes through the one path (each with its own tables) to check the composed
 #: ones (:func:`magfin.studies.tolerance.tolerance`); the other laws' studies check 12.
 CHECK_BUILDS = 3
-#: Chebyshev points per shape dimension of a magpylib bank, tried in turn.
-BANK_NODES = (7, 11)
-#: Largest relative difference of a magpylib bank from the magpylib table it stands for. The
-#: tables are 1e-9 of getFT at their check points, their derivatives ~1e-7 (different panels for
-#: different sizes); 1e-6 is 100 times below getFT's own error against the exact law (1e-4).
+#: Chebyshev points per shape dimension of a magpylib bank, tried in turn (a length spread of
+#: 1 % on examples/pet_fin.toml, +-4 sigma: 3 points are 1.1e-6 off, 5 points 2.2e-8, 7 points
+#: 3.7e-8, the floor set by the tables' own interpolation).
+BANK_NODES = (5, 9)
+#: Largest relative difference of a magpylib bank from the magpylib table it stands for (force
+#: and its first two derivatives, each relative to its size): 25 times the tables' floor above,
+#: 100 times below getFT's own error against the exact law (1e-4).
 BANK_RTOL = 1e-6
 #: Allowed relative disagreement of the check (f0, barrier; saddles relative to the gap): the
 #: composed builds use the nominal tables scaled and moved (or a bank), each checked build its
