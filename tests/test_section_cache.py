@@ -14,6 +14,7 @@ from conftest import cheap_report
 from magfin.cli import main
 from magfin.design.files import design_to_toml, paper_design
 from magfin.dynamics.equilibria import analyse
+from magfin.hardware.winding import Winding
 from magfin.paper.run_state import RunState
 from magfin.paper.section_cache import SectionCache
 from magfin.paper.tables import Assumption
@@ -189,52 +190,47 @@ def test_a_step_that_ignores_the_coils_electrics_keeps_its_key() -> None:
     assert set(COIL_ELECTRICS) <= {f"coil.{k}" for k in paper_design().coil.to_dict()}
 
 
-def _records(design: Any, folder: Path, labels: list[str]) -> dict[str, Any]:
-    """What each step of ``labels`` leaves (files' bytes, blocks, figures' captions), computed
-    from scratch for ``design`` in this process."""
-    import pickle
+_READS: set[str] = set()
 
+
+class _TracedCoil(Winding):
+    """A winding that notes which of its electrical values are read (the design's coil in
+    :func:`test_the_steps_that_ignore_the_coils_electrics_do_not_read_them`)."""
+
+    def __getattribute__(self, name: str) -> Any:
+        if name in _ELECTRICS:
+            _READS.add(name)
+        return super().__getattribute__(name)
+
+
+_ELECTRICS = ("turns", "wire_diameter", "resistivity", "current_limit", "supply_voltage",
+              "packing_factor")
+
+
+def test_the_steps_that_ignore_the_coils_electrics_do_not_read_them(tmp_path: Path) -> None:
+    """The cache's partial keys (report.IGNORES) are only right if no such step reads what its
+    key leaves out: each runs, from scratch and in this process, on the paper's design with a
+    coil that notes every read of its electrical values (its geometry may be read: it sets
+    where the fin touches, and it stays in every key). A read through a property (the turns
+    N, the resistance, the wire's area) reads the field, so it is seen too."""
     from magfin.paper import report
     from magfin.paper.remote_steps import SECTIONS, Worker
 
+    assert {f"coil.{n}" for n in _ELECTRICS} == set(report.COIL_ELECTRICS)
+    paper = paper_design()
+    design = paper.replace(coil=_TracedCoil(**paper.coil.to_dict()))
     m = design.model()
-    folder.mkdir()
-    run = RunState(design, m, analyse(m.replace(gamma=0.0)), folder / "out")
+    run = RunState(design, m, analyse(m.replace(gamma=0.0)), tmp_path / "out")
     run.folder.mkdir()
-    worker = Worker(folder / "staging", inline=True)
-    worker.sections([s for s in SECTIONS if s.label in labels], design)
+    worker = Worker(tmp_path / "staging", inline=True)
+    worker.sections([s for s in SECTIONS if s.label in report.IGNORES], design)
     steps = dict(report.report_steps(run, worker))
-    for label in labels:
+    read: dict[str, set[str]] = {}
+    for label in report.IGNORES:
+        _READS.clear()
         steps[label]()
-    return {"files": {p.name: p.read_bytes() for p in sorted(run.folder.iterdir())},
-            "sections": pickle.dumps(run.sections), "figures": run.figures,
-            "says": run.figure_says, "notes": run.figure_notes,
-            "assumptions": pickle.dumps(run.assumptions)}
-
-
-def _comparable(name: str, data: bytes) -> bytes:
-    """An SVG without what matplotlib makes different on every save (its date, its random
-    element ids); any other file as it is."""
-    import re
-
-    if not name.endswith(".svg"):
-        return data
-    data = re.sub(rb"<dc:date>[^<]*</dc:date>", b"", data)
-    return re.sub(rb'(id="|#)[A-Za-z]*[0-9a-f]{8,}', rb"\1ID", data)
-
-
-def test_the_steps_that_ignore_the_coils_electrics_do_not_depend_on_them(
-        tmp_path: Path) -> None:
-    """The cache's partial keys (report.IGNORES) are only right if each such step leaves the
-    same files and report text for two designs that differ in the coil's electrics alone:
-    computed from scratch for both, byte for byte."""
-    from magfin.paper.report import IGNORES
-
-    labels = list(IGNORES)
-    one = _records(paper_design(), tmp_path / "one", labels)
-    two = _records(_coil_electrics_changed(), tmp_path / "two", labels)
-    assert one["files"].keys() == two["files"].keys() and len(one["files"]) > 10
-    for name in one["files"]:
-        assert _comparable(name, one["files"][name]) == _comparable(name, two["files"][name]), name
-    for key in ("sections", "figures", "says", "notes", "assumptions"):
-        assert one[key] == two[key], key
+        read[label] = set(_READS)
+    assert read == {label: set() for label in report.IGNORES}
+    # and it would see one: the winding's resistance reads the turns, the wire and copper
+    _READS.clear()
+    assert design.coil.resistance > 0 and {"turns", "wire_diameter", "resistivity"} <= _READS
