@@ -370,3 +370,26 @@ def test_report_section_skips_with_its_reason(monkeypatch: pytest.MonkeyPatch) -
     monkeypatch.setattr(shutil, "which", lambda *a, **k: None)
     blocks, rows, _ = firmware_section(paper_design())
     assert rows == [] and "no C compiler" in blocks[1].text
+
+
+@needs_gcc
+@pytest.mark.parametrize("where", ["paper", "pet_fin_in_water"])
+def test_one_step_per_sample_is_solve_ivps_step(tmp_path: Path, where: str) -> None:
+    """The held-force interval taken as one plain-float DOP853 step (dop853_scalar) against
+    ``solve_ivp`` per interval (one_step=False): the same first step of the same tableau, so
+    the samples agree to the rounding of the sums (1e-12 of A, over ~1,000 samples whose
+    rounding differences the closed loop carries on but does not amplify at this damping)."""
+    from magfin.design.files import load_design
+
+    root = Path(__file__).resolve().parents[1]
+    design = (_design(0.1) if where == "paper" else
+              load_design(root / "examples" / "fin_in_water.toml"))
+    ex = export_controller(design, "pid", A if where == "paper" else 1e-3, clip_current=False)
+    law = build_controller(ex, tmp_path, "double")
+    fast = run_discrete(design, law, ex, ex.center + ex.amplitude, periods=3, last_periods=1)
+    slow = run_discrete(design, law, ex, ex.center + ex.amplitude, periods=3, last_periods=1,
+                        one_step=False)
+    assert len(fast.t) == len(slow.t) > 100
+    np.testing.assert_allclose(fast.x, slow.x, rtol=0, atol=1e-12 * ex.amplitude)
+    np.testing.assert_allclose(fast.force, slow.force, rtol=1e-9,
+                               atol=1e-12 * float(np.max(np.abs(slow.force))))

@@ -141,7 +141,7 @@ class DiscreteRun:
 
 def run_discrete(design: Design, law: CController, export: ControllerExport, x0: float, *,
                  v0: float = 0.0, periods: float = 10.0, last_periods: int = 3,
-                 rtol: float = RTOL) -> DiscreteRun:
+                 rtol: float = RTOL, one_step: bool = True) -> DiscreteRun:
     """The compiled law on the design's plant, sampled every ``export.dt``, force held.
 
     Parameters
@@ -158,6 +158,11 @@ def run_discrete(design: Design, law: CController, export: ControllerExport, x0:
         Duration, and the periods at its end over which the amplitude is taken, in periods.
     rtol : float
         ``solve_ivp``'s relative tolerance between samples (absolute: rtol A and rtol A omega).
+    one_step : bool
+        Take each sample period as the one DOP853 step ``solve_ivp`` would try first
+        (:func:`magfin.integrate.dop853_scalar.dop853_step`, in plain floats), and call
+        ``solve_ivp`` only where that step's error is too large; False: ``solve_ivp`` for every
+        period (the same numbers, ten times the cost).
 
     Returns
     -------
@@ -165,9 +170,11 @@ def run_discrete(design: Design, law: CController, export: ControllerExport, x0:
     """
     from scipy.integrate import solve_ivp
 
-    from magfin.physics.model import rhs
+    from magfin.integrate.dop853_scalar import dop853_step
+    from magfin.physics.model import rhs, scalar_acceleration
 
     model, mass = design.model(), design.mass
+    free = scalar_acceleration(model)
     dt = export.dt
     period = 2 * math.pi / export.omega
     n = max(1, math.ceil(check_finite("periods", periods, positive=True) * period / dt))
@@ -189,6 +196,18 @@ def run_discrete(design: Design, law: CController, export: ControllerExport, x0:
         if k == n:
             break
         u = f / mass
+        if one_step:
+            def held(x: float, v: float, u: float = u) -> float:
+                return free(x, v) + u
+
+            xn, vn, err = dop853_step(held, float(y[0]), float(y[1]), dt, rtol, atol[0],
+                                      atol[1])
+            if err < 1:  # accepted, as solve_ivp's first attempt would be
+                y = np.array([xn, vn])
+                if not lo < y[0] < hi:
+                    contact, last = float(t[k + 1]), k
+                    break
+                continue
 
         def fun(tt: float, yy: FloatArray, u: float = u) -> FloatArray:
             return rhs(model, tt, yy, u)
