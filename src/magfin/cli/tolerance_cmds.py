@@ -76,7 +76,10 @@ def tolerance_cmd(design: Design, spreads: tuple[str, ...], samples: int, seed: 
     have them, with their count). Builds impossible as a whole (the fin inside a magnet or
     against its winding at rest, a magnet wider than the bore) are counted in builds_failed
     per reason. The exact law takes radius and length spreads (a bank of tables, seconds to
-    build); the magpylib law is refused (a table of ~4.5 s per build).
+    build). The magpylib law takes the remanences, the mass, the beam and the positions (its
+    nominal tables scaled and moved) and the fixed magnets' radius and length (a bank of
+    magpylib tables, ~3.4 s each), not the fin magnet's size; its CPU time is estimated and
+    checked against MAGFIN_MAX_TOLERANCE_SECONDS before the work starts.
     """
     from magfin.io.writers import check_file_target
     from magfin.studies.schedulers import check_scheduler, scheduler_client

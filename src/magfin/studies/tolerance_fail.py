@@ -7,11 +7,11 @@ lengths unless ``contact_distance`` is stated), whose winding is narrower than t
 wound on (``coil.inner_radius`` below that magnet's radius) or reaches the fin at rest (its inner
 face nearer the fin magnet's center than the fin magnet's half length, or the beam's half
 thickness when the magnet passes the bore: :func:`magfin.design.adapters.coil_pair`), and under
-the exact law a stated contact distance at which the magnets would overlap. One parameter at a
-time these are the ranges of :func:`magfin.studies.tolerance_tables.table`; together (a longer
-magnet moved nearer the fin, a thicker beam with a longer coil) they are checked here for every
-build from its own parameters (:meth:`Geometry.parameters`), and the contact distances of
-every build are computed from them (:meth:`Geometry.contact_sides`, the rule of
+the exact and the magpylib law a stated contact distance at which the magnets would overlap.
+One parameter at a time these are the ranges of :func:`magfin.studies.tolerance_tables.table`;
+together (a longer magnet moved nearer the fin, a thicker beam with a longer coil) they are
+checked here for every build from its own parameters (:meth:`Geometry.parameters`), and the
+contact distances of every build are computed from them (:meth:`Geometry.contact_sides`, the rule of
 :attr:`Design.contact_sides`), not composed.
 """
 
@@ -40,7 +40,8 @@ INSIDE = ("the fin would sit inside a magnet (a magnet next to the fin closer th
 WINDING = ("coil.length: a winding clear of the fin at rest (its inner face nearer the fin than "
            "the fin magnet's half length, or the beam's half thickness)")
 BORE = "coil.inner_radius: a bore around the fixed magnet (>= the magnet's radius)"
-OVERLAP = ("contact_distance: >= half the sum of the magnets' lengths under the exact law "
+OVERLAP = ("contact_distance: >= half the sum of the magnets' lengths under the exact or "
+           "magpylib law "
            "(closer, the magnets overlap)")
 
 
@@ -57,7 +58,8 @@ class Geometry:
     contact_distance : float or None, m
         The design's stated contact distance; None: from the magnets' lengths.
     exact : bool
-        Whether the force law is the exact one (its contact must clear the magnets' faces).
+        Whether the force law is the exact or magpylib's (its contact must clear the magnets'
+        faces).
     coil_offset : float, m
         The winding's offset along the axis (``coil.offset``).
     coil_length : float, m

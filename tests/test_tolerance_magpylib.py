@@ -1,0 +1,209 @@
+"""magfin tolerance under the magpylib law, and a mass spread with the beam's parts: each build
+against a direct computation -- the build's forces from magpylib.getFT itself at the points
+needed (no table, no analyse()), or the build made through the one path and analysed."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from conftest import cli_error, run_cli
+from magfin.design import Design
+from magfin.design.files import load_design
+from magfin.dynamics.equilibria import analyse
+from magfin.magnetics.magnetshapes import CylinderShape
+from magfin.magnetics.magpylib_table import axial_force
+from magfin.studies import tolerance_dimensions as tdim
+from magfin.studies import tolerance_magpylib as tmag
+from magfin.studies.tolerance import tolerance
+from magfin.studies.tolerance_result import ToleranceResult
+from magfin.studies.tolerance_sampling import parse_spreads
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+SPREADS = ("magnets.remanence=0.03", "fin.thickness=0.05", "magnets.position=2e-4")
+GL_X, GL_W = np.polynomial.legendre.leggauss(16)
+
+
+@pytest.fixture(scope="module")
+def pet() -> Design:
+    return load_design(ROOT / "examples" / "pet_fin.toml")
+
+
+def _direct_force(build: Design, x: np.ndarray) -> np.ndarray:
+    """F(x) per unit mass (m s^-2) of a build from getFT at each x (its parts: k, mass, the
+    magnets' and the fin magnet's sizes, positions and remanences), coaxial, no tilt."""
+    fm = build.fin_magnet
+    fin = CylinderShape(fm.remanence, fm.radius, fm.length)
+    out = -build.model().k * x
+    for m in build.magnets:
+        shape = CylinderShape(m.remanence, m.radius, m.length)
+        q = axial_force(x, shape, fin, position=m.position, polarity=m.polarity)
+        out = out + q / build.mass
+    return np.asarray(out)
+
+
+def _against_getft(design: Design, r: ToleranceResult, rows: list[int]) -> dict[str, float]:
+    """Worst differences of the study's f0, center, saddles and barrier from getFT directly.
+
+    f0 from a five-point derivative of getFT at the center (h = 0.05 mm: its truncation
+    scales as h^4, measured 9e-6 at 0.2 mm, 6e-7 at 0.1 mm, 2-5e-8 at 0.05 mm on the paper's
+    design, where getFT's own finite-difference noise takes over); the center and the saddles
+    as the root offset F/F' of getFT's force there (F' by a central difference of 10 um),
+    relative to the gap; the barrier as 16-point Gauss-Legendre of getFT's force from the
+    center to each saddle (the force is analytic there, the rule exact to rounding).
+    """
+    dims = tdim.dimensions(design, r.spreads)
+    o = r.outputs
+    gap = float(np.ptp([m.position for m in design.magnets]))
+    worst = {"f0": 0.0, "center": 0.0, "saddle": 0.0, "barrier": 0.0}
+    h, hs = 5e-5, 1e-5
+    for j in rows:
+        b = tdim.build(tmag.proxy(design), dims, r.inputs[j])  # its parts, no table
+        xc, sl, sr = o["center"][j], o["saddle_left"][j], o["saddle_right"][j]
+        pts = [xc + h * np.array([-2.0, -1, 0, 1, 2])]
+        pts += [s + hs * np.array([-1.0, 0, 1]) for s in (sl, sr)]
+        pts += [xc + (s - xc) * (GL_X + 1) / 2 for s in (sl, sr)]
+        f = _direct_force(b, np.concatenate(pts))  # one getFT path per magnet
+        det = -(f[0] - 8 * f[1] + 8 * f[3] - f[4]) / (12 * h)
+        worst["f0"] = max(worst["f0"], abs(o["small_amplitude_frequency_hz"][j]
+                                           / (math.sqrt(det) / (2 * math.pi)) - 1))
+        worst["center"] = max(worst["center"], abs(f[2] / det) / gap)
+        for i in range(2):
+            g = f[5 + 3 * i:8 + 3 * i]
+            worst["saddle"] = max(worst["saddle"], abs(g[1] / ((g[2] - g[0]) / (2 * hs))) / gap)
+        v = [-(s - xc) / 2 * float(GL_W @ f[11 + 16 * i:27 + 16 * i])
+             for i, s in enumerate((sl, sr))]
+        worst["barrier"] = max(worst["barrier"], abs(o["barrier"][j] / min(v) - 1))
+    return worst
+
+
+def _rows(r: ToleranceResult, n: int) -> list[int]:
+    """n builds past the study's own check (it analyses the first ones) with both saddles."""
+    o = r.outputs
+    ok = (o["has_center"] == 1) & np.isfinite(o["saddle_left"]) & np.isfinite(o["saddle_right"])
+    return [int(j) for j in np.flatnonzero(ok) if j >= 10][:n]
+
+
+@pytest.mark.parametrize("which", ["paper", "pet"])
+def test_magpylib_builds_against_getft(paper: Design, pet: Design, which: str) -> None:
+    """The paper's design and the PET fin in water under magpylib with spreads of the
+    remanences, the beam and the positions: 4 builds against getFT directly. The composed
+    builds use the nominal tables (1.5e-9 of getFT at their check points) scaled and moved:
+    f0 to 3e-7 (the five-point truncation, ~5e-8, and the tables' derivatives), the center and
+    saddles to 1e-9 of the gap and the barrier to 1e-8 (the tables' 1.5e-9; seen: f0 5e-8,
+    saddles 4e-11, barrier 5e-10). The study's own check (3 builds through the one path with
+    their own tables, analyse()) agrees within its 1e-6."""
+    d = (paper if which == "paper" else pet).replace(force_law="magpylib")
+    r = tolerance(d, parse_spreads(SPREADS), samples=200, seed=5, sensitivity=False)
+    assert r.settings["force_law"] == "magpylib"
+    assert r.settings["check"]["builds"] == tmag.CHECK_BUILDS
+    assert r.settings["check"]["worst_relative_difference"] < tmag.CHECK_RTOL
+    rows = _rows(r, 4)
+    assert len(rows) == 4
+    worst = _against_getft(d, r, rows)
+    assert worst["f0"] < 3e-7, worst
+    assert worst["center"] < 1e-9 and worst["saddle"] < 1e-9, worst
+    assert worst["barrier"] < 1e-8, worst
+    # the spreads move the builds: differences of a few per cent that the test would see
+    f0 = r.outputs["small_amplitude_frequency_hz"]
+    assert np.nanstd(f0) / np.nanmean(f0) > 0.01
+
+
+def test_magpylib_bank_of_magnet_lengths_against_getft(pet: Design) -> None:
+    """Spreads of the magnets' lengths under magpylib: a bank of magpylib tables per magnet
+    (5 Chebyshev points, checked to BANK_RTOL = 1e-6 against 6 tables at random lengths).
+    3 builds against getFT with each build's own lengths: f0 to 3e-7, saddles to 1e-9 of the
+    gap, barrier to 1e-8 (seen: 1.6e-8, 5e-12, 5e-11: the bank is within its tables'
+    floor)."""
+    d = pet.replace(force_law="magpylib")
+    r = tolerance(d, parse_spreads(["magnets.length=0.01"]), samples=60, seed=5,
+                  sensitivity=False)
+    rows = _rows(r, 3)
+    assert len(rows) == 3
+    worst = _against_getft(d, r, rows)
+    assert worst["f0"] < 3e-7 and worst["saddle"] < 1e-9 and worst["barrier"] < 1e-8, worst
+    lengths = r.inputs[:, 0]
+    assert np.std(lengths) / np.mean(lengths) > 0.005  # the builds' magnets do differ
+
+
+def test_magpylib_refuses_what_no_bank_follows(capsys: pytest.CaptureFixture[str]) -> None:
+    """The fin magnet's size changes getFT's mesh of it (the force jumps by its ~1e-4 error):
+    refused in one line naming the spread, before any table of a build."""
+    err = cli_error(capsys, "tolerance", "--design", str(ROOT / "examples" / "pet_fin.toml"),
+                    "--force-law", "magpylib", "--spread", "fin_magnet.radius=0.02",
+                    "--samples", "50")
+    assert "--spread" in err and "fin_magnet.radius" in err and "exact" in err
+
+
+def test_magpylib_budget_names_the_most_samples(capsys: pytest.CaptureFixture[str],
+                                                monkeypatch: pytest.MonkeyPatch,
+                                                pet: Design) -> None:
+    """A study beyond MAGFIN_MAX_TOLERANCE_SECONDS is refused before it starts, naming
+    --samples and the most that fits; that many fit and one more does not."""
+    cap = 40.0
+    monkeypatch.setenv("MAGFIN_MAX_TOLERANCE_SECONDS", str(cap))
+    err = cli_error(capsys, "tolerance", "--design", str(ROOT / "examples" / "pet_fin.toml"),
+                    "--force-law", "magpylib", "--spread", "magnets.remanence=0.02",
+                    "--samples", "500000", "--no-sensitivity")
+    assert "--samples" in err and "MAGFIN_MAX_TOLERANCE_SECONDS" in err
+    found = re.search(r"at most (\d+) samples fit", err)
+    assert found is not None, err
+    most = int(found.group(1))
+    d = pet.replace(force_law="magpylib")
+    dims = tdim.dimensions(d, parse_spreads(["magnets.remanence=0.02"]))
+    est = tmag.study_seconds(d, dims, most, most, 0, budget=cap)
+    assert est["seconds"] <= cap
+    with pytest.raises(Exception, match="--samples"):
+        tmag.study_seconds(d, dims, most + 1, most + 1, 0, budget=cap)
+
+
+def test_magpylib_cli_json(capsys: pytest.CaptureFixture[str]) -> None:
+    """The command under --force-law magpylib: the JSON names the law, and its check."""
+    code, out, err = run_cli(capsys, "tolerance", "--design",
+                             str(ROOT / "examples" / "pet_fin.toml"), "--force-law", "magpylib",
+                             "--spread", "magnets.remanence=0.03", "--spread",
+                             "fin.thickness=0.05", "--samples", "400",
+                             "--sensitivity-samples", "200", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["force_law"] == "magpylib"
+    assert d["check"]["worst_relative_difference"] < tmag.CHECK_RTOL
+    q = d["quantiles"]["small_amplitude_frequency_hz"]
+    assert q["0.05"] < q["0.5"] < q["0.95"]
+    assert set(d["sensitivity"]["small_amplitude_frequency_hz"]) == {"magnets.remanence",
+                                                                     "fin.thickness"}
+
+
+@pytest.mark.parametrize("law", ["dipole", "exact"])
+def test_mass_with_the_beam_on_a_parts_mass_design(pet: Design, law: str) -> None:
+    """examples/pet_fin.toml computes its mass from its parts; a mass spread with the beam's
+    thickness: the mass of a build is its own parts' mass times the spread's factor. 40 builds
+    made through the one path (the thickness in the beam, the mass its parts' times the
+    factor, by hand here) and analysed agree with the composed ones: f0 and barrier to 1e-9,
+    saddles to 1e-9 of the gap (the tables' 1e-12, the exact law's 1e-11)."""
+    d = pet.replace(force_law=law)
+    r = tolerance(d, parse_spreads(["mass=0.02", "fin.thickness=0.05"]), samples=300, seed=7,
+                  sensitivity=False)
+    cols = {lab: j for j, lab in enumerate(r.labels)}
+    gap = float(np.ptp([m.position for m in d.magnets]))
+    worst, centers = 0.0, 0
+    for j in range(40):
+        thick = d.replace(fin=dataclasses.replace(d.fin, thickness=float(r.inputs[j, cols[
+            "fin.thickness"]])))
+        build = thick.replace(mass=thick.mass * float(r.inputs[j, cols["mass"]]) / d.mass)
+        an = analyse(build.model())
+        assert (an.center is not None) == (r.outputs["has_center"][j] == 1)
+        if an.center is None or an.saddle_right is None or an.barrier is None:
+            continue
+        centers += 1
+        f0 = math.sqrt(an.center.det) / (2 * math.pi)
+        worst = max(worst, abs(r.outputs["small_amplitude_frequency_hz"][j] / f0 - 1),
+                    abs(r.outputs["saddle_right"][j] - an.saddle_right.x) / gap,
+                    abs(r.outputs["barrier"][j] / an.barrier - 1))
+    assert centers > 30
+    assert worst < 1e-9
