@@ -9,6 +9,7 @@ each coaxial with a fixed magnet next to the fin; with the sign convention of
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -145,6 +146,11 @@ class KfInterpolant:
     def _scalar_coef(self) -> tuple[float, ...]:
         return tuple(float(c) for c in self.coef)
 
+    @functools.cached_property
+    def _last(self) -> list[float]:
+        """The last scalar x asked for and its k_f (a one-entry memo; NaN: none yet)."""
+        return [math.nan, math.nan]
+
     def __call__(self, x: ArrayLike, order: int = 0) -> FloatArray:
         """k_f (N/A) or its ``order``-th derivative (N/A/m^order) at x (m) inside [lo, hi].
 
@@ -152,11 +158,16 @@ class KfInterpolant:
         recurrence in plain floats, about ten times faster than numpy's ``chebval`` on one point
         and equal to it to rounding (tests/test_winding.py)."""
         if order == 0 and isinstance(x, float):
+            last = self._last
+            if last[0] == x:  # a right-hand side asks for k_f at one x several times
+                return np.asarray(last[1])
             t0 = (2 * x - self.lo - self.hi) / (self.hi - self.lo)
             if not abs(t0) <= 1 + 1e-9:
                 raise MagfinError("x", x, f"positions inside the fit's interval [{self.lo}, "
                                           f"{self.hi}] m")
-            return np.asarray(_clenshaw(t0, self._scalar_coef))
+            value = _clenshaw(t0, self._scalar_coef)
+            last[0], last[1] = x, value
+            return np.asarray(value)
         t = (2 * np.asarray(x, dtype=float) - self.lo - self.hi) / (self.hi - self.lo)
         if not np.all(np.abs(t) <= 1 + 1e-9):
             raise MagfinError("x", np.asarray(x).tolist(),
