@@ -1,6 +1,7 @@
-"""magfin tolerance under the magpylib law, and a mass spread with the beam's parts: each build
-against a direct computation -- the build's forces from magpylib.getFT itself at the points
-needed (no table, no analyse()), or the build made through the one path and analysed."""
+"""magfin tolerance under the magpylib law, build by build where no bank follows the spreads,
+and a mass spread with the beam's parts: each build against a direct computation -- the build's
+forces from magpylib.getFT itself at the points needed (no table, no analyse()), or the build
+made by hand (dataclasses.replace) and analysed."""
 
 from __future__ import annotations
 
@@ -131,13 +132,64 @@ def test_magpylib_bank_of_magnet_lengths_against_getft(pet: Design) -> None:
     assert np.std(lengths) / np.mean(lengths) > 0.005  # the builds' magnets do differ
 
 
-def test_magpylib_refuses_what_no_bank_follows(capsys: pytest.CaptureFixture[str]) -> None:
-    """The fin magnet's size changes getFT's mesh of it (the force jumps by its ~1e-4 error):
-    refused in one line naming the spread, before any table of a build."""
+def test_magpylib_fin_magnet_size_build_by_build(pet: Design) -> None:
+    """The fin magnet's size changes getFT's mesh of it (the force jumps by its ~1e-4 error,
+    no bank follows): each build is made through the one path with its own tables. 3 builds
+    made by hand (dataclasses.replace of the fin magnet) and analysed agree to rounding."""
+    d = pet.replace(force_law="magpylib")
+    r = tolerance(d, parse_spreads(["fin_magnet.radius=0.02"]), samples=3, seed=2,
+                  sensitivity=False)
+    assert "direct" in r.settings["check"]
+    for j in range(3):
+        fm = dataclasses.replace(d.fin_magnet, radius=float(r.inputs[j, 0]))
+        an = analyse(d.replace(fin_magnet=fm).model())
+        assert an.center is not None and an.barrier is not None
+        f0 = math.sqrt(an.center.det) / (2 * math.pi)
+        assert r.outputs["small_amplitude_frequency_hz"][j] == pytest.approx(f0, rel=1e-12)
+        assert r.outputs["barrier"][j] == pytest.approx(an.barrier, rel=1e-12)
+    assert np.ptp(r.inputs[:, 0]) > 0
+
+
+def test_build_by_build_budget(capsys: pytest.CaptureFixture[str]) -> None:
+    """Build by build (the fin magnet's size under magpylib, ~7 s a build): 1000 builds are
+    refused before the first, naming --samples and the most that fit."""
     err = cli_error(capsys, "tolerance", "--design", str(ROOT / "examples" / "pet_fin.toml"),
                     "--force-law", "magpylib", "--spread", "fin_magnet.radius=0.02",
-                    "--samples", "50")
-    assert "--spread" in err and "fin_magnet.radius" in err and "exact" in err
+                    "--samples", "1000", "--no-sensitivity")
+    assert "--samples" in err and "build by build" in err
+    found = re.search(r"at most (\d+) samples fit", err)
+    assert found is not None, err
+    assert 2 <= int(found.group(1)) < 1000
+
+
+def test_three_shape_spreads_on_one_magnet(paper: Design) -> None:
+    """The exact law with a magnet's radius and length and the fin magnet's radius: no bank
+    follows three shape dimensions (9^3 tables), so every build goes through the one path.
+    30 builds made by hand (dataclasses.replace of the magnets and the fin magnet) and analysed
+    agree to rounding, and the Sobol indices come for each of the three spreads."""
+    d = paper.replace(force_law="exact")
+    spreads = ["magnets.radius=0.02", "magnets.length=0.02", "fin_magnet.radius=0.02"]
+    r = tolerance(d, parse_spreads(spreads), samples=60, seed=3, sensitivity_samples=60)
+    assert "direct" in r.settings["check"]
+    col = {lab: j for j, lab in enumerate(r.labels)}
+    for j in range(30):
+        v = r.inputs[j]
+        mags = list(d.magnets)
+        for i, side in ((d.left_index, "left"), (d.right_index, "right")):
+            mags[i] = dataclasses.replace(mags[i], radius=float(v[col["magnets.radius." + side]]),
+                                          length=float(v[col["magnets.length." + side]]))
+        fm = dataclasses.replace(d.fin_magnet, radius=float(v[col["fin_magnet.radius"]]))
+        an = analyse(d.replace(magnets=tuple(mags), fin_magnet=fm).model())
+        assert (an.center is not None) == (r.outputs["has_center"][j] == 1)
+        if an.center is None:
+            continue
+        f0 = math.sqrt(an.center.det) / (2 * math.pi)
+        assert r.outputs["small_amplitude_frequency_hz"][j] == pytest.approx(f0, rel=1e-12)
+        if an.saddle_right is not None:
+            assert r.outputs["saddle_right"][j] == pytest.approx(an.saddle_right.x, rel=1e-12)
+    by = r.sensitivity["small_amplitude_frequency_hz"]
+    assert set(by) == {"magnets.radius", "magnets.length", "fin_magnet.radius"}
+    assert all(math.isfinite(ix.first) and math.isfinite(ix.total) for ix in by.values())
 
 
 def test_magpylib_budget_names_the_most_samples(capsys: pytest.CaptureFixture[str],

@@ -78,8 +78,10 @@ def tolerance_cmd(design: Design, spreads: tuple[str, ...], samples: int, seed: 
     per reason. The exact law takes radius and length spreads (a bank of tables, seconds to
     build). The magpylib law takes the remanences, the mass, the beam and the positions (its
     nominal tables scaled and moved) and the fixed magnets' radius and length (a bank of
-    magpylib tables, ~3.4 s each), not the fin magnet's size; its CPU time is estimated and
-    checked against MAGFIN_MAX_TOLERANCE_SECONDS before the work starts.
+    magpylib tables, ~3.4 s each). Spreads no bank follows (the fin magnet's size under
+    magpylib, three shape spreads on one magnet under the exact law) go build by build through
+    the one path (~7 s and ~60 ms a build). The CPU time of these is estimated and checked
+    against MAGFIN_MAX_TOLERANCE_SECONDS before the work starts.
     """
     from magfin.io.writers import check_file_target
     from magfin.studies.schedulers import check_scheduler, scheduler_client

@@ -32,6 +32,7 @@ from magfin.dynamics.budget import Limits, Work
 from magfin.dynamics.equilibria import analyse
 from magfin.studies import tolerance_builds as tb
 from magfin.studies import tolerance_dimensions as tdim
+from magfin.studies import tolerance_direct as tdir
 from magfin.studies import tolerance_fail as tf
 from magfin.studies import tolerance_magpylib as tmag
 from magfin.studies import tolerance_orbit as to
@@ -296,15 +297,27 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
     tolerance_work(samples, len(dims), len(spreads), sensitivity=sensitivity,
                    sensitivity_samples=m_sens, turns_samples=n_turns, limits=limits)
     magpylib = design.force_law == "magpylib"
-    if magpylib:  # the CPU time, before any table is built
-        tmag.study_seconds(design, dims, samples, samples + (m_sens * (len(spreads) + 1)
-                                                           if sensitivity else 0), n_turns)
+    evaluated = samples + (m_sens * (len(spreads) + 1) if sensitivity else 0)
+    direct = tdir.needs_direct(design, dims)  # no bank follows: build by build (its cost)
+    if direct:
+        if amplitude is not None:
+            raise MagfinError("--amplitude", amplitude, "no --amplitude with spreads evaluated "
+                              "build by build (three shape spreads on one magnet, or the fin "
+                              "magnet's size under magpylib)")
+        tdir.direct_seconds(design, samples, evaluated)
+    elif magpylib:  # the CPU time, before any table is built
+        tmag.study_seconds(design, dims, samples, evaluated, n_turns)
     nominal = tb.Nominal.of(design)
     za, zb = draw(samples, len(dims), sampling=sampling, distribution=distribution, seed=seed,
                   pairs=sensitivity)
     va = np.column_stack([d.value(za[:, j]) for j, d in enumerate(dims)])
     vb = None if zb is None else np.column_stack([d.value(zb[:, j]) for j, d in enumerate(dims)])
     every = va if vb is None else np.vstack([va, vb])
+    if direct:
+        return _direct(design, spreads, dims, va, vb, m_sens, seed, {
+            "seed": seed, "sampling": sampling, "distribution": distribution,
+            "force_law": design.force_law, "design": design.name, "amplitude": None,
+            "turns_samples": None, "turns_method": None})
     tables, failed, reasons = [], np.zeros(samples, dtype=bool), {}
     # under magpylib's law the tables are the dipole proxy's, the banks magpylib's own
     loose = tdim.relaxed(tmag.proxy(design) if magpylib else design)
@@ -377,6 +390,33 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
                 "sensitivity_rows": m_sens if vb is not None else 0, "check": check}
     return ToleranceResult(spreads, tuple(d.label for d in dims), va, out, reasons, sens,
                            nominal_q, settings)
+
+
+def _direct(design: Design, spreads: tuple[Spread, ...], dims: tuple[tdim.Dimension, ...],
+            va: FloatArray, vb: FloatArray | None, m_sens: int, seed: int,
+            settings: dict[str, Any]) -> ToleranceResult:
+    """The study with every build made and analysed through the one path
+    (:mod:`magfin.studies.tolerance_direct`)."""
+    def evaluate(v: FloatArray) -> tuple[dict[str, FloatArray], list[Any]]:
+        return tdir.evaluate(design, dims, v)
+    out, fails = evaluate(va)
+    failed = np.zeros(va.shape[0], dtype=bool)
+    reasons: dict[str, int] = {}
+    for why, bad in fails:
+        reasons[why] = int(np.sum(bad))
+        failed |= bad
+    out["failed"] = failed.astype(float)
+    sens: dict[str, dict[str, SobolIndex]] = {}
+    if vb is not None:
+        fa = {q: v[:m_sens] for q, v in out.items()}
+        sens = _sensitivity(dims, spreads, va[:m_sens], vb[:m_sens], fa, evaluate,
+                            [(-math.inf, math.inf)] * len(dims), seed)
+    settings.update(general_search_builds=int(out.pop("general").sum()),
+                    sensitivity_rows=m_sens if vb is not None else 0,
+                    check={"builds": 0, "worst_relative_difference": 0.0, "tolerance": 0.0,
+                           "direct": "every build through the one path and analyse()"})
+    return ToleranceResult(spreads, tuple(d.label for d in dims), va, out, reasons, sens,
+                           tdir.nominal_quantities(design), settings)
 
 
 def _contact(nominal: tb.Nominal, t: int) -> float:

@@ -20,8 +20,8 @@ how getFT's force depends on the parameters (:func:`magfin.magnetics.magpylib_ta
 * the fin magnet's radius and length change getFT's mesh of the fin magnet (its cells are
   ``round(side / h)`` divisions of each side), so the force jumps by getFT's discretisation
   error (~1e-4) between neighbouring sizes: no interpolation follows it, and those spreads (and
-  an x_i with a tilt that is not negligible, and a spread of the beam's geometry that moves the
-  tilt) are refused under this law.
+  a spread of the beam's geometry that moves the tilt) are evaluated build by build, each with
+  its own tables (:mod:`magfin.studies.tolerance_direct`, ~7 s a build).
 
 So the model constants of every build (k, the strength factors, positions, damping, drag, mass)
 are composed exactly as under the dipole law, from the one path of the same design under
@@ -131,7 +131,7 @@ def shape_key(design: Design, term: int) -> tuple[Any, ...]:
 def shape_terms(design: Design, dim: Dimension, v: float) -> tuple[int, ...]:
     """The magnets whose magpylib law ``dim`` at ``v`` changes other than by a factor or a
     shift (from their :func:`shape_key`; no table is built). Refuses the dimensions no bank
-    follows (module docstring).
+    follows (module docstring; the study then goes build by build).
 
     Parameters
     ----------
