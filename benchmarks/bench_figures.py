@@ -1,24 +1,27 @@
-"""Drawing and saving the report's figures: CPU-seconds per figure, the old save against the new.
+"""Drawing and saving the report's figures: CPU-seconds per figure, the old way against the new.
 
 The data of every figure ``magfin reproduce`` draws for the paper's design (Figs. 1-6, the
 stability map, the forced response, and the figures of the force-law, controller, water and
 tolerance sections) is computed once, by the report's own makers, with each plot function's
 arguments recorded as it is called; they are kept in a pickle in the temporary folder
-(``--data``; recomputed with ``--recompute``, which takes a few CPU-minutes). Then, for each
-figure, in this one process and alternating rounds, the plot function is called and the figure
-saved as PNG and SVG
+(``--data``; recomputed with ``--recompute``, which takes a minute or two of CPU). Then, for
+each figure, in this one process and alternating rounds, the plot function is called and the
+figure saved as PNG and SVG
 
-- the old way: ``savefig`` once per format inside magfin's style, as ``write_figure`` did
-  before issue 26 (each format lays the figure out and draws it from scratch, PNG at
-  compression level 6);
-- the new way: :func:`magfin.paper.figures.write_figure`.
+- the old way: with ``--baseline COMMIT`` (6ea5882 is the commit before issue 26), that
+  commit's plot function and ``write_figure``, imported from ``git archive COMMIT`` as the
+  package ``magfin_baseline``; without it, today's plot function in the old style (titles
+  placed by matplotlib at every draw, log tick labels in mathtext) saved as ``write_figure``
+  did: ``savefig`` once per format, each laying the figure out and drawing it twice;
+- the new way: today's plot function and :func:`magfin.paper.figures.write_figure`.
 
-Printed per figure: CPU-seconds (``time.process_time``, best of ``--rounds``) and wall
-seconds of drawing+saving, old and new, the ratio old/new; then the totals. The machine is
-shared, so the CPU-seconds are the measure; wall time is printed for completeness.
+Printed per figure, old and new and their ratio (best of ``--rounds``): CPU-seconds
+(``time.process_time``) of plotting+saving and of saving alone, wall seconds of
+plotting+saving; the share of PNG pixels that differ (labels rewritten as plain text move a
+few); the file sizes; then the totals. The machine is shared, so CPU-seconds are the measure.
 
-Run: .venv/bin/python benchmarks/bench_figures.py [--rounds 3] [--out DIR]
-(``--out DIR`` keeps the new PNG/SVG files, to look at them.)
+Run: .venv/bin/python benchmarks/bench_figures.py --baseline 6ea5882 [--rounds 3] [--out DIR]
+(``--out DIR`` keeps the new PNG/SVG files, to look at them; ``--only NAME ...``.)
 """
 
 from __future__ import annotations
@@ -99,6 +102,27 @@ def _capture() -> dict[str, Call]:
     return calls
 
 
+def _baseline(commit: str, into: Path) -> str:
+    """magfin's source at ``commit`` as the package ``magfin_baseline`` in ``into`` (imports
+    rewritten), so that the old plot functions and writer run in this process; its name."""
+    import re
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    tar = subprocess.run(["git", "-C", str(root), "archive", commit, "src/magfin"],
+                         check=True, capture_output=True).stdout
+    import tarfile
+
+    with tarfile.open(fileobj=io.BytesIO(tar)) as t:
+        t.extractall(into, filter="data")
+    pkg = into / "magfin_baseline"
+    (into / "src" / "magfin").rename(pkg)
+    for f in pkg.rglob("*.py"):
+        f.write_text(re.sub(r"\bmagfin\b(?=[. ])", "magfin_baseline", f.read_text()))
+    sys.path.insert(0, str(into))
+    return "magfin_baseline"
+
+
 def _old_write(fig: Any, out_dir: Path, name: str) -> tuple[bytes, bytes]:
     """``write_figure`` as it was before issue 26: one full savefig per format."""
     from magfin.io.writers import write_file
@@ -121,8 +145,25 @@ def _new_write(fig: Any, out_dir: Path, name: str) -> tuple[bytes, bytes]:
     return png.read_bytes(), svg.read_bytes()
 
 
-def _timed(call: Call, way: str, out_dir: Path, name: str) -> tuple[float, float, bytes, bytes]:
-    """Plot and save one figure the old or the new way: CPU-s, wall s, PNG, SVG. The old way
+def _timed_baseline(call: Call, pkg: str, out_dir: Path, name: str
+                    ) -> tuple[float, float, float, bytes, bytes]:
+    """Plot and save one figure with the baseline commit's plot function and write_figure:
+    CPU-s of both, CPU-s of saving, wall s, PNG, SVG."""
+    mod_name, fn_name, args, kwargs = call
+    fn = getattr(importlib.import_module(pkg + mod_name.removeprefix("magfin")), fn_name)
+    write = importlib.import_module(pkg + ".paper.figures").write_figure
+    c0, w0 = time.process_time(), time.perf_counter()
+    fig = fn(*args, **kwargs)
+    c1 = time.process_time()
+    png, svg = write(fig, out_dir, name)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    return cpu, time.process_time() - c1, wall, png.read_bytes(), svg.read_bytes()
+
+
+def _timed(call: Call, way: str, out_dir: Path, name: str
+           ) -> tuple[float, float, float, bytes, bytes]:
+    """Plot and save one figure the old or the new way: CPU-s of both, CPU-s of saving, wall s,
+    PNG, SVG. The old way
     also draws the figure in the old style (titles placed by matplotlib at every draw, log
     tick labels in mathtext); the labels of the plot functions are today's."""
     from magfin.plotting import style
@@ -135,14 +176,16 @@ def _timed(call: Call, way: str, out_dir: Path, name: str) -> tuple[float, float
         style.plain_powers = lambda fig: fig
     try:
         c0, w0 = time.process_time(), time.perf_counter()
-        png, svg = (_old_write if way == "old" else _new_write)(fn(*args, **kwargs), out_dir,
-                                                                 name)
+        fig = fn(*args, **kwargs)
+        c1 = time.process_time()
+        png, svg = (_old_write if way == "old" else _new_write)(fig, out_dir, name)
         cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+        save = time.process_time() - c1
     finally:
         style.RC = rc
         if powers is not None:
             style.plain_powers = powers
-    return cpu, wall, png, svg
+    return cpu, save, wall, png, svg
 
 
 def _pixels(png: bytes) -> Any:
@@ -159,11 +202,10 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--only", nargs="*", default=None, help="figure names")
-    parser.add_argument("--src", type=Path, default=None,
-                        help="a magfin source folder to run instead (an older commit's src/)")
+    parser.add_argument("--baseline", default=None, metavar="COMMIT",
+                        help="the old way is that commit's plot functions and write_figure "
+                        "(e.g. 6ea5882, before issue 26), imported as magfin_baseline")
     a = parser.parse_args()
-    if a.src is not None:
-        sys.path.insert(0, str(a.src))
     if a.recompute or not a.data.exists():
         print(f"computing the figures' data (once) into {a.data}", flush=True)
         calls = _capture()
@@ -171,13 +213,21 @@ def main() -> None:
     calls = pickle.loads(a.data.read_bytes())
     if a.only:
         calls = {k: v for k, v in calls.items() if k in a.only}
-    tot = {"old": [0.0, 0.0], "new": [0.0, 0.0]}
-    print(f"{'figure':<16}{'old CPU-s':>10}{'new CPU-s':>10}{'ratio':>7}"
-          f"{'old wall':>10}{'new wall':>10}{'px diff':>10}{'PNG kB':>9}{'new':>9}"
-          f"{'SVG kB':>9}{'new':>9}")
+    # per way: CPU-s of plotting+saving, CPU-s of saving alone, wall s (best of the rounds)
+    tot = {"old": [0.0, 0.0, 0.0], "new": [0.0, 0.0, 0.0]}
+    print(f"{'figure':<16}{'CPU-s old':>10}{'new':>7}{'ratio':>6}{'save old':>9}{'new':>7}"
+          f"{'ratio':>6}{'wall old':>9}{'new':>7}{'px diff':>8}{'PNG kB':>7}{'new':>5}"
+          f"{'SVG kB':>7}{'new':>5}")
+
+    def row(label: str, old: list[float], new: list[float]) -> str:
+        return (f"{label:<16}{old[0]:>10.3f}{new[0]:>7.3f}{old[0] / new[0]:>6.2f}"
+                f"{old[1]:>9.3f}{new[1]:>7.3f}{old[1] / new[1]:>6.2f}{old[2]:>9.3f}"
+                f"{new[2]:>7.3f}")
+
     with tempfile.TemporaryDirectory() as tmp:
+        pkg = None if a.baseline is None else _baseline(a.baseline, Path(tmp) / "baseline")
         for name, call in calls.items():
-            best = {"old": [float("inf")] * 2, "new": [float("inf")] * 2}
+            best = {"old": [float("inf")] * 3, "new": [float("inf")] * 3}
             files: dict[str, tuple[bytes, bytes]] = {}
             for r in range(a.rounds):
                 for way in ("old", "new"):
@@ -185,24 +235,22 @@ def main() -> None:
                     if way == "new" and r == a.rounds - 1 and a.out is not None:
                         d = a.out
                     d.mkdir(parents=True, exist_ok=True)
-                    cpu, wall, png, svg = _timed(call, way, d, name)
+                    cpu, save, wall, png, svg = (
+                        _timed(call, way, d, name) if way == "new" or pkg is None
+                        else _timed_baseline(call, pkg, d, name))
                     files[way] = (png, svg)
-                    best[way] = [min(best[way][0], cpu), min(best[way][1], wall)]
+                    best[way] = [min(x, y) for x, y in zip(best[way], (cpu, save, wall),
+                                                          strict=True)]
             for way in tot:
-                tot[way] = [tot[way][i] + best[way][i] for i in range(2)]
+                tot[way] = [x + y for x, y in zip(tot[way], best[way], strict=True)]
             old_px, new_px = _pixels(files["old"][0]), _pixels(files["new"][0])
-            same = old_px.shape == new_px.shape
-            diff = (f"{np.mean(np.any(old_px != new_px, axis=-1)):.2%}" if same
-                    else f"{old_px.shape} vs {new_px.shape}")
-            print(f"{name:<16}{best['old'][0]:>10.3f}{best['new'][0]:>10.3f}"
-                  f"{best['old'][0] / best['new'][0]:>7.2f}{best['old'][1]:>10.3f}"
-                  f"{best['new'][1]:>10.3f}{diff:>10}"
-                  f"{len(files['old'][0]) / 1e3:>9.0f}{len(files['new'][0]) / 1e3:>9.0f}"
-                  f"{len(files['old'][1]) / 1e3:>9.0f}{len(files['new'][1]) / 1e3:>9.0f}",
+            diff = (f"{np.mean(np.any(old_px != new_px, axis=-1)):.1%}"
+                    if old_px.shape == new_px.shape else "size")
+            print(row(name, best["old"], best["new"]) + f"{diff:>8}"
+                  f"{len(files['old'][0]) / 1e3:>7.0f}{len(files['new'][0]) / 1e3:>5.0f}"
+                  f"{len(files['old'][1]) / 1e3:>7.0f}{len(files['new'][1]) / 1e3:>5.0f}",
                   flush=True)
-    print(f"{'total':<16}{tot['old'][0]:>10.3f}{tot['new'][0]:>10.3f}"
-          f"{tot['old'][0] / tot['new'][0]:>7.2f}{tot['old'][1]:>10.3f}{tot['new'][1]:>10.3f}")
-
+    print(row("total", tot["old"], tot["new"]))
 
 if __name__ == "__main__":
     main()

@@ -79,6 +79,20 @@ def test_render_leaves_the_figure_as_it_was() -> None:
     assert fig.canvas is canvas and fig.dpi == dpi and fig.get_layout_engine() is engine
 
 
+def test_a_figure_without_a_layout_engine_is_savefigs_too() -> None:
+    fig = Figure(figsize=(3.0, 2.0))
+    ax = fig.subplots()
+    ax.plot([0.0, 1.0], [1.0, 0.0])
+    ax.set_title("no layout", loc="left")
+    png, svg = render(fig)
+    buf = io.BytesIO()
+    with style():
+        fig.savefig(buf, format="png")
+    assert fig.get_layout_engine() is None
+    assert np.array_equal(_pixels(png), _pixels(buf.getvalue()))
+    assert b"no layout" in svg
+
+
 def _drawn(fig: Figure) -> RendererBase:
     canvas = FigureCanvasAgg(fig)
     with style():
