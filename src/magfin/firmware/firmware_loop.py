@@ -159,29 +159,24 @@ def run_discrete(design: Design, law: CController, export: ControllerExport, x0:
     rtol : float
         ``solve_ivp``'s relative tolerance between samples (absolute: rtol A and rtol A omega).
     one_step : bool
-        Take each sample period as the one DOP853 step ``solve_ivp`` would try first
-        (:func:`magfin.integrate.dop853_scalar.dop853_step`, in plain floats), and call
-        ``solve_ivp`` only where that step's error is too large; False: ``solve_ivp`` for every
-        period (the same numbers, ten times the cost).
+        As :class:`magfin.firmware.held_force.HeldForce`: one plain-float DOP853 step per
+        period where it is accepted (False: ``solve_ivp`` for every period).
 
     Returns
     -------
     DiscreteRun
     """
-    from scipy.integrate import solve_ivp
-
-    from magfin.integrate.dop853_scalar import dop853_step
-    from magfin.physics.model import rhs, scalar_acceleration
+    from magfin.firmware.held_force import HeldForce
 
     model, mass = design.model(), design.mass
-    free = scalar_acceleration(model)
     dt = export.dt
     period = 2 * math.pi / export.omega
     n = max(1, math.ceil(check_finite("periods", periods, positive=True) * period / dt))
     if last_periods * period > n * dt:
         raise MagfinError("periods", periods, f"at least last_periods = {last_periods}")
     a = export.amplitude
-    atol = [rtol * a, rtol * a * export.omega]
+    step = HeldForce(model, dt, rtol, (rtol * a, rtol * a * export.omega), one_step=one_step,
+                     sample_rate=export.sample_rate)
     lo, hi = export.x_range
     t = np.arange(n + 1, dtype=np.float64) * dt
     xs, vs, fs, cs = (np.full(n + 1, np.nan) for _ in range(4))
@@ -195,29 +190,7 @@ def run_discrete(design: Design, law: CController, export: ControllerExport, x0:
         fs[k], cs[k] = f, law.current()
         if k == n:
             break
-        u = f / mass
-        if one_step:
-            def held(x: float, v: float, u: float = u) -> float:
-                return free(x, v) + u
-
-            xn, vn, err = dop853_step(held, float(y[0]), float(y[1]), dt, rtol, atol[0],
-                                      atol[1])
-            if err < 1:  # accepted, as solve_ivp's first attempt would be
-                y = np.array([xn, vn])
-                if not lo < y[0] < hi:
-                    contact, last = float(t[k + 1]), k
-                    break
-                continue
-
-        def fun(tt: float, yy: FloatArray, u: float = u) -> FloatArray:
-            return rhs(model, tt, yy, u)
-
-        sol = solve_ivp(fun, (0.0, dt), y, method="DOP853", rtol=rtol, atol=atol,
-                        first_step=dt)
-        if sol.status < 0:
-            raise MagfinError("sample_rate", export.sample_rate,
-                              f"a loop the integrator can follow ({sol.message})")
-        y = sol.y[:, -1]
+        y = step(y, f / mass)
         if not lo < y[0] < hi:
             contact, last = float(t[k + 1]), k
             break
