@@ -157,3 +157,20 @@ def test_png_bytes_decode_to_the_pixels(alpha: int) -> None:
     assert np.array_equal(np.asarray(image.convert("RGBA")), rgba)
     # pHYs is stored in whole pixels per metre: 300 dpi -> 11811 /m -> 299.9994 dpi
     assert image.info["dpi"] == pytest.approx((300.0, 300.0), abs=1e-3)
+
+
+def test_the_same_figure_gives_the_same_files() -> None:
+    # a report made twice is the same file for file (the section cache, a user's diff): the
+    # SVG carries no date and its element ids (clip paths, images, markers) come from a fixed
+    # salt, where matplotlib's default draws them at random on every save
+    fig = _figure()
+    fig.axes[0].imshow([[0.0, 1.0], [1.0, 0.0]], extent=(0, 1, 1e-3, 1e-2), aspect="auto")
+    one, two = render(fig), render(_figure_with_image())
+    assert one == two
+    assert b"<dc:date>" not in one[1] and b'id="image' in one[1]
+
+
+def _figure_with_image() -> Figure:
+    fig = _figure()
+    fig.axes[0].imshow([[0.0, 1.0], [1.0, 0.0]], extent=(0, 1, 1e-3, 1e-2), aspect="auto")
+    return fig

@@ -126,7 +126,8 @@ def png_bytes(rgba: np.ndarray, dpi: float) -> bytes:
 
 
 def render(fig: Figure) -> tuple[bytes, bytes]:
-    """The figure as PNG (at ``savefig.dpi``) and SVG, in magfin's style, from one layout.
+    """The figure as PNG (at ``savefig.dpi``) and SVG, in magfin's style, from one layout; the
+    same figure gives the same bytes (the SVG carries no date and salts its ids with a constant).
 
     The figure is left as it was (its canvas, dpi and layout engine).
 
@@ -159,7 +160,9 @@ def render(fig: Figure) -> tuple[bytes, bytes]:
             if engine is not None:
                 fig.set_layout_engine("none")  # keep the positions just found
             svg = io.BytesIO()
-            FigureCanvasSVG(fig).print_svg(svg)
+            # the same figure gives the same file: no date, element ids from a fixed salt
+            with matplotlib.rc_context({"svg.hashsalt": "magfin"}):
+                FigureCanvasSVG(fig).print_svg(svg, metadata={"Date": None})
         finally:
             if engine is not None:
                 fig.set_layout_engine(engine)
