@@ -15,7 +15,10 @@ current limit (:mod:`magfin.studies.sweep_points`' turns, the paper's PID and th
 Before returning, a few builds are made and analysed one by one (:func:`magfin.design` path and
 :func:`magfin.dynamics.equilibria.analyse`); the study is refused if the composed constants or
 the vectorised fixed points disagree with them (``check`` in the result says by how much).
-The result and its convergence are :mod:`magfin.studies.tolerance_result`.
+The result and its convergence are :mod:`magfin.studies.tolerance_result`. Under the magpylib
+law the constants come from the design's dipole proxy and the forces from its magpylib tables
+(:mod:`magfin.studies.tolerance_magpylib`); where no bank of tables follows the spreads every
+build goes through the one path (:mod:`magfin.studies.tolerance_direct`).
 """
 
 from __future__ import annotations

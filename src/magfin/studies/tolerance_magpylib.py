@@ -49,9 +49,10 @@ Dimension = Any
 #: magnets of examples/pet_fin.toml).
 MAGPYLIB_TABLE_S = 3.4
 #: CPU time (s) of one build's evaluation (fixed points, barrier) per magpylib law evaluated (a
-#: bank counts each of its laws): measured 2.2e-5 on the paper's design (the fast search) and
-#: 2.0e-4 on examples/pet_fin.toml (its builds go to the general search), 2026-12-21.
-MAGPYLIB_BUILD_S = 2e-4
+#: bank counts each of its laws), on the large side: measured 2.7e-5 on the paper's design (the
+#: fast search) and 2.6e-4 on examples/pet_fin.toml (its builds go to the general search),
+#: 20,000 samples and 8,192 Sobol rows of three spreads, 2026-12-21.
+MAGPYLIB_BUILD_S = 3e-4
 #: A tilt is negligible when it turns the fin magnet by less than this (rad) over the whole gap:
 #: the force then moves by about that relative amount, far below getFT's ~1e-4 meshing error.
 TILT_NEGLIGIBLE = 1e-12
