@@ -26,6 +26,8 @@ from magfin.studies.tolerance_result import ToleranceResult
 from magfin.studies.tolerance_sampling import parse_spreads
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+#: The soak (MAGFIN_SLOW=1) adds the bank of magpylib tables and the PET fin's builds.
+SLOW = __import__("os").environ.get("MAGFIN_SLOW") == "1"
 SPREADS = ("magnets.remanence=0.03", "fin.thickness=0.05", "magnets.position=2e-4")
 GL_X, GL_W = np.polynomial.legendre.leggauss(16)
 
@@ -90,7 +92,8 @@ def _rows(r: ToleranceResult, n: int) -> list[int]:
     return [int(j) for j in np.flatnonzero(ok) if j >= 10][:n]
 
 
-@pytest.mark.parametrize("which", ["paper", "pet"])
+@pytest.mark.parametrize("which", ["paper", pytest.param("pet", marks=pytest.mark.skipif(
+    not SLOW, reason="the PET fin's magpylib tables, ~14 s; MAGFIN_SLOW=1"))])
 def test_magpylib_builds_against_getft(paper: Design, pet: Design, which: str) -> None:
     """The paper's design and the PET fin in water under magpylib with spreads of the
     remanences, the beam and the positions: 4 builds against getFT directly. The composed
@@ -115,6 +118,7 @@ def test_magpylib_builds_against_getft(paper: Design, pet: Design, which: str) -
     assert np.nanstd(f0) / np.nanmean(f0) > 0.01
 
 
+@pytest.mark.skipif(not SLOW, reason="a bank of magpylib tables, ~70 s; MAGFIN_SLOW=1")
 def test_magpylib_bank_of_magnet_lengths_against_getft(pet: Design) -> None:
     """Spreads of the magnets' lengths under magpylib: a bank of magpylib tables per magnet
     (5 Chebyshev points, checked to BANK_RTOL = 1e-6 against 6 tables at random lengths).
@@ -169,7 +173,9 @@ def test_three_shape_spreads_on_one_magnet(paper: Design) -> None:
     agree to rounding, and the Sobol indices come for each of the three spreads."""
     d = paper.replace(force_law="exact")
     spreads = ["magnets.radius=0.02", "magnets.length=0.02", "fin_magnet.radius=0.02"]
-    r = tolerance(d, parse_spreads(spreads), samples=60, seed=3, sensitivity_samples=60)
+    # 30 builds to check by hand; the Sobol matrices at their smallest (the indices need only
+    # be finite here): 30 + 8 (5 + 2) builds at ~60 ms each
+    r = tolerance(d, parse_spreads(spreads), samples=30, seed=3, sensitivity_samples=8)
     assert "direct" in r.settings["check"]
     col = {lab: j for j, lab in enumerate(r.labels)}
     for j in range(30):
