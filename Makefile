@@ -20,8 +20,8 @@ $(STAMP): pyproject.toml $(LOCK)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -c $(LOCK) -e '.[dev]'
-	@# compile the closed-loop kernel into numba's cache now, so that no run pays the JIT
-	$(BIN)/python -c 'from magfin.integrate.closed_loop import warm; warm()'
+	@# compile numba's kernels into its cache now, so that no run pays the JIT
+	$(BIN)/python -m magfin.integrate.warm
 	touch $(STAMP)
 
 lock:
