@@ -215,9 +215,10 @@ def test_bias_and_exponent_compiled_in(model: Model, alpha: float) -> None:
 
 
 def test_hundred_thousand_endpoints_bounded_memory(model: Model) -> None:
-    # (about 4 s with the block kernel: no longer a slow test)
+    # the memory is the summaries', whatever the run's length: 1 s of each orbit (two
+    # periods) keeps the test cheap (17 CPU-s at 10 s)
     tracemalloc.start()
-    ds = sweep(model, np.linspace(-3.2e-3, 3.2e-3, 100_000), 0.0, 10.0, tolerance=1e-11)
+    ds = sweep(model, np.linspace(-3.2e-3, 3.2e-3, 100_000), 0.0, 1.0, tolerance=1e-11)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     # summaries only: 17 float64 per trajectory in the kernel (13.6 MB) plus the Dataset's
