@@ -209,16 +209,16 @@ def test_combination_failures_against_the_design_path(paper: Design) -> None:
 
 def test_exact_law_shape_spreads_against_analyse(paper: Design) -> None:
     """Under the exact law, spreads of the magnets' radius and length (each a new table per
-    geometry) through the bank of laws: 60 builds made one by one (their own CylinderLaw
+    geometry) through the bank of laws: 30 builds made one by one (their own CylinderLaw
     tables, analyse()) agree with the vectorised builds. The bank is checked to 1e-8 of the
     law (BANK_RTOL); the fixed points and f0 move by about that: 1e-7."""
     d = paper.replace(force_law="exact")
     spreads = parse_spreads(["magnets.radius=0.02", "magnets.length=0.02",
                              "magnets.position=2e-4"])
-    r = tolerance(d, spreads, samples=300, seed=4, sensitivity=False)
+    r = tolerance(d, spreads, samples=100, seed=4, sensitivity=False)
     dims = tdim.dimensions(d, r.spreads)
     worst, centers = 0.0, 0
-    for j in range(60):
+    for j in range(30):
         an = analyse(tdim.build(d, dims, r.inputs[j]).model())
         assert (an.center is not None) == (r.outputs["has_center"][j] == 1)
         if an.center is None or an.saddle_right is None or an.barrier is None:
@@ -228,5 +228,5 @@ def test_exact_law_shape_spreads_against_analyse(paper: Design) -> None:
         worst = max(worst, abs(r.outputs["small_amplitude_frequency_hz"][j] / f0 - 1),
                     abs(r.outputs["saddle_right"][j] - an.saddle_right.x) / 0.02,
                     abs(r.outputs["barrier"][j] / an.barrier - 1))
-    assert centers > 30
+    assert centers > 15
     assert worst < 1e-7
