@@ -265,3 +265,46 @@ def test_mass_with_the_beam_on_a_parts_mass_design(pet: Design, law: str) -> Non
                     abs(r.outputs["barrier"][j] / an.barrier - 1))
     assert centers > 30
     assert worst < 1e-9
+
+
+def test_amplitude_build_by_build_against_the_orbit_by_hand(paper: Design) -> None:
+    """--amplitude where every build goes through the one path (three shape spreads on one
+    magnet, exact law, damped): each build's frequency at A against natural_frequency of the
+    build made by hand (the same quadrature: 1e-12), and its turns against holding_accel with
+    turns_for_force on 2001 points of the orbit with the build's own coil pair (the grid's
+    least |k_f| is within ~1e-8 of the true one, as in test_tolerance_builds: 1e-6)."""
+    from magfin.dynamics.orbit_loss import holding_accel, loss_integrals
+    from magfin.dynamics.period import natural_frequency
+    from magfin.hardware.electrics import turns_for_force
+
+    a = 1e-3
+    d = paper.override(damping_ratio=0.1).replace(force_law="exact")
+    spreads = ["magnets.radius=0.02", "magnets.length=0.02", "fin_magnet.radius=0.02"]
+    r = tolerance(d, parse_spreads(spreads), samples=8, seed=5, amplitude=a, turns_samples=1,
+                  sensitivity=False)
+    assert "direct" in r.settings["check"] and r.settings["amplitude"] == a
+    col = {lab: j for j, lab in enumerate(r.labels)}
+    checked = 0
+    for j in range(8):
+        v = r.inputs[j]
+        mags = list(d.magnets)
+        for i, side in ((d.left_index, "left"), (d.right_index, "right")):
+            mags[i] = dataclasses.replace(mags[i], radius=float(v[col["magnets.radius." + side]]),
+                                          length=float(v[col["magnets.length." + side]]))
+        fm = dataclasses.replace(d.fin_magnet, radius=float(v[col["fin_magnet.radius"]]))
+        b = d.replace(magnets=tuple(mags), fin_magnet=fm)
+        m = b.model()
+        if not math.isfinite(r.outputs["frequency_hz"][j]):
+            continue
+        checked += 1
+        assert r.outputs["frequency_hz"][j] == pytest.approx(natural_frequency(m, a), rel=1e-12)
+        lo, hi = loss_integrals(m, a)[2:]
+        x = np.linspace(lo, hi, 2001)
+        ref = turns_for_force(b.coil_pair(), x, np.full(x.size, b.mass * holding_accel(m, a)),
+                              b.coil.current_limit)
+        assert r.outputs["turns"][j] == pytest.approx(ref, rel=1e-6)
+    assert checked >= 6
+    # the PID's start-up turns on the subsample, above the steady orbit's least
+    pid = np.flatnonzero(np.isfinite(r.outputs["turns_pid"]))
+    assert pid.size == 1 and r.outputs["turns"][pid[0]] < r.outputs["turns_pid"][pid[0]]
+    assert {"frequency_hz", "turns"} <= set(r.to_dict()["quantiles"])

@@ -303,11 +303,7 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
     evaluated = samples + (m_sens * (len(spreads) + 1) if sensitivity else 0)
     direct = tdir.needs_direct(design, dims)  # no bank follows: build by build (its cost)
     if direct:
-        if amplitude is not None:
-            raise MagfinError("--amplitude", amplitude, "no --amplitude with spreads evaluated "
-                              "build by build (three shape spreads on one magnet, or the fin "
-                              "magnet's size under magpylib)")
-        tdir.direct_seconds(design, samples, evaluated)
+        tdir.direct_seconds(design, samples, evaluated, amplitude=amplitude is not None)
     elif magpylib:  # the CPU time, before any table is built
         tmag.study_seconds(design, dims, samples, evaluated, n_turns)
     nominal = tb.Nominal.of(design)
@@ -317,10 +313,11 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
     vb = None if zb is None else np.column_stack([d.value(zb[:, j]) for j, d in enumerate(dims)])
     every = va if vb is None else np.vstack([va, vb])
     if direct:
-        return _direct(design, spreads, dims, va, vb, m_sens, seed, {
+        return _direct(design, spreads, dims, va, vb, m_sens, seed, amplitude, n_turns, {
             "seed": seed, "sampling": sampling, "distribution": distribution,
-            "force_law": design.force_law, "design": design.name, "amplitude": None,
-            "turns_samples": None, "turns_method": None})
+            "force_law": design.force_law, "design": design.name, "amplitude": amplitude,
+            "turns_samples": n_turns if n_turns else None,
+            "turns_method": None if amplitude is None else TURNS_METHOD})
     tables, failed, reasons = [], np.zeros(samples, dtype=bool), {}
     # under magpylib's law the tables are the dipole proxy's, the banks magpylib's own
     loose = tdim.relaxed(tmag.proxy(design) if magpylib else design)
@@ -397,11 +394,11 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
 
 def _direct(design: Design, spreads: tuple[Spread, ...], dims: tuple[tdim.Dimension, ...],
             va: FloatArray, vb: FloatArray | None, m_sens: int, seed: int,
-            settings: dict[str, Any]) -> ToleranceResult:
+            amplitude: float | None, n_turns: int, settings: dict[str, Any]) -> ToleranceResult:
     """The study with every build made and analysed through the one path
     (:mod:`magfin.studies.tolerance_direct`)."""
     def evaluate(v: FloatArray) -> tuple[dict[str, FloatArray], list[Any]]:
-        return tdir.evaluate(design, dims, v)
+        return tdir.evaluate(design, dims, v, amplitude)
     out, fails = evaluate(va)
     failed = np.zeros(va.shape[0], dtype=bool)
     reasons: dict[str, int] = {}
@@ -409,6 +406,11 @@ def _direct(design: Design, spreads: tuple[Spread, ...], dims: tuple[tdim.Dimens
         reasons[why] = int(np.sum(bad))
         failed |= bad
     out["failed"] = failed.astype(float)
+    if n_turns:
+        assert amplitude is not None
+        pick = np.flatnonzero(np.isfinite(out["frequency_hz"]))[:n_turns]
+        out["turns_pid"] = np.full(va.shape[0], np.nan)
+        out["turns_pid"][pick] = turns_pid(design, dims, va[pick], amplitude)
     sens: dict[str, dict[str, SobolIndex]] = {}
     if vb is not None:
         fa = {q: v[:m_sens] for q, v in out.items()}

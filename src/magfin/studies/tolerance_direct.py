@@ -35,6 +35,9 @@ Dimension = Any
 #: law 57 ms (its two tables; docs/tolerance.md, "Speed and limits"), magpylib's two tables of
 #: :data:`magfin.studies.tolerance_magpylib.MAGPYLIB_TABLE_S` each.
 BUILD_S = {"dipole": 0.0045, "exact": 0.057, "magpylib": 2 * tmag.MAGPYLIB_TABLE_S + 0.06}
+#: CPU-seconds :func:`at_amplitude` adds to a build (the orbit's period, loss and the coil's
+#: least k_f).
+AMPLITUDE_S = 0.03
 #: The dimensions that change a magnet's law's shape (the fin magnet's change every magnet's).
 SHAPE = ("magnets.radius", "magnets.length", "fin_magnet.radius", "fin_magnet.length")
 #: Shape dimensions of one magnet a bank follows (two: a 17 x 17 grid at most).
@@ -75,7 +78,7 @@ def needs_direct(design: Design, dims: tuple[Dimension, ...]) -> bool:
 
 
 def direct_seconds(design: Design, samples: int, evaluated: int, *,
-                   budget: float | None = None) -> float:
+                   budget: float | None = None, amplitude: bool = False) -> float:
     """Refuse, before the first build, a build-by-build study beyond the CPU budget, naming
     ``--samples`` and the most that fit.
 
@@ -89,6 +92,8 @@ def direct_seconds(design: Design, samples: int, evaluated: int, *,
         Builds evaluated in all (``samples`` plus the Sobol matrices').
     budget : float or None, s
         The budget; None: :func:`magfin.studies.tolerance_magpylib.max_seconds`.
+    amplitude : bool
+        Whether each build also gets its orbit at an amplitude (:data:`AMPLITUDE_S`).
 
     Returns
     -------
@@ -96,7 +101,7 @@ def direct_seconds(design: Design, samples: int, evaluated: int, *,
         The estimate.
     """
     cap = tmag.max_seconds() if budget is None else budget
-    per = BUILD_S[design.force_law]
+    per = BUILD_S[design.force_law] + (AMPLITUDE_S if amplitude else 0.0)
     total = per * evaluated
     if total > cap:
         most = int(cap / per) - (evaluated - samples)
@@ -109,7 +114,55 @@ def direct_seconds(design: Design, samples: int, evaluated: int, *,
     return total
 
 
-def evaluate(design: Design, dims: tuple[Dimension, ...], values: FloatArray
+def at_amplitude(build: Design, amplitude: float) -> tuple[float, float]:
+    """One build's free-orbit frequency at ``amplitude`` and the coil turns that hold that
+    orbit within the current limit, as the vectorised study defines them
+    (:data:`magfin.studies.tolerance.TURNS_METHOD`): the bang-bang force
+    ``u_min = loss per cycle / (2 (x_r - x_l))`` (:func:`magfin.dynamics.orbit_loss.
+    holding_accel`) over the smallest |k_f| of the build's coil pair between the orbit's turning
+    points (a grid of 401 points, then a bounded Brent search about its least).
+
+    Parameters
+    ----------
+    build : Design
+        The build (its model has a center).
+    amplitude : float, m
+        The release displacement A from the center.
+
+    Returns
+    -------
+    (float, float)
+        frequency (Hz) and turns per coil; NaN where the orbit is not bounded.
+    """
+    from scipy.optimize import minimize_scalar
+
+    from magfin.dynamics.orbit_loss import holding_accel, loss_integrals
+    from magfin.dynamics.period import natural_frequency
+
+    model = build.model()
+    try:
+        f = natural_frequency(model, amplitude)
+        u = holding_accel(model, amplitude)
+        lo, hi = loss_integrals(model, amplitude)[2:]
+    except MagfinError:
+        return math.nan, math.nan
+    if not math.isfinite(f):
+        return math.nan, math.nan
+    if u == 0:
+        return f, 0.0
+    pair = build.coil_pair()
+    x = np.linspace(lo, hi, 401)
+    kf = np.abs(pair.force_per_ampere(x))
+    k = int(np.argmin(kf))
+    best = minimize_scalar(lambda s: abs(float(pair.force_per_ampere(s))),
+                           bounds=(float(x[max(k - 1, 0)]), float(x[min(k + 1, x.size - 1)])),
+                           method="bounded", options={"xatol": 1e-12 * (hi - lo)})
+    least = min(float(kf[k]), float(best.fun))
+    return f, pair.winding.n * build.mass * u / (build.coil.current_limit * least)
+
+
+def evaluate(design: Design, dims: tuple[Dimension, ...], values: FloatArray,
+             amplitude: float | None = None
              ) -> tuple[dict[str, FloatArray], list[tuple[str, NDArray[np.bool_]]]]:
     """The quantities of builds ``values`` (rows), each made and analysed through the one path.
 
@@ -121,23 +174,31 @@ def evaluate(design: Design, dims: tuple[Dimension, ...], values: FloatArray
         The sample dimensions, the columns of ``values``.
     values : ndarray, shape (n, len(dims)), SI
         The builds' dimension values.
+    amplitude : float or None, m
+        With it, each build with a center also gets ``frequency_hz`` and ``turns``
+        (:func:`at_amplitude`).
 
     Returns
     -------
     out : dict of str to ndarray, shape (n,)
         ``center``, ``det``, ``saddle_left``, ``saddle_right`` (m, s^-2), ``barrier`` (J/kg),
-        ``small_amplitude_frequency_hz`` (Hz), ``has_center`` and ``general`` (0).
+        ``small_amplitude_frequency_hz`` (Hz), ``has_center`` and ``general`` (0); with an
+        amplitude ``frequency_hz`` (Hz) and ``turns``.
     fails : list of (str, ndarray of bool)
         The one path's refusals and the builds refused for each.
     """
     n = values.shape[0]
-    out = {q: np.full(n, np.nan) for q in ("center", "det", "saddle_left", "saddle_right",
-                                           "barrier", "small_amplitude_frequency_hz")}
+    names = ["center", "det", "saddle_left", "saddle_right", "barrier",
+             "small_amplitude_frequency_hz"]
+    if amplitude is not None:
+        names += ["frequency_hz", "turns"]
+    out = {q: np.full(n, np.nan) for q in names}
     out["has_center"], out["general"] = np.zeros(n), np.zeros(n)
     why: dict[str, NDArray[np.bool_]] = {}
     for j, row in enumerate(values):
         try:
-            an = analyse(tdim.build(design, dims, row).model())
+            build = tdim.build(design, dims, row)
+            an = analyse(build.model())
         except MagfinError as exc:
             why.setdefault(str(exc), np.zeros(n, dtype=bool))[j] = True
             continue
@@ -149,6 +210,8 @@ def evaluate(design: Design, dims: tuple[Dimension, ...], values: FloatArray
             out["small_amplitude_frequency_hz"][j] = math.sqrt(an.center.det) / (2 * math.pi)
             out["has_center"][j] = 1.0
             out["barrier"][j] = np.nan if an.barrier is None else an.barrier
+            if amplitude is not None:
+                out["frequency_hz"][j], out["turns"][j] = at_amplitude(build, amplitude)
     return out, list(why.items())
 
 
