@@ -308,3 +308,29 @@ def test_amplitude_build_by_build_against_the_orbit_by_hand(paper: Design) -> No
     pid = np.flatnonzero(np.isfinite(r.outputs["turns_pid"]))
     assert pid.size == 1 and r.outputs["turns"][pid[0]] < r.outputs["turns_pid"][pid[0]]
     assert {"frequency_hz", "turns"} <= set(r.to_dict()["quantiles"])
+
+
+def test_spreads_no_bank_follows_go_build_by_build(paper: Design,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    """Shape spreads a bank of tables cannot follow to its tolerance (here forced: 3 points a
+    dimension and 1e-15) are not refused: the study goes build by build, and its builds are
+    the builds made by hand (analyse(): 1e-12)."""
+    from magfin.studies import tolerance as tol
+
+    monkeypatch.setattr(tol, "BANK_NODES", (3,))
+    monkeypatch.setattr(tol, "BANK_RTOL", 1e-15)
+    d = paper.replace(force_law="exact")
+    r = tolerance(d, parse_spreads(["magnets.radius=0.02", "magnets.length=0.02"]), samples=10,
+                  seed=6, sensitivity=False)
+    assert "direct" in r.settings["check"] and "no bank" in r.settings["bank"]
+    col = {lab: j for j, lab in enumerate(r.labels)}
+    for j in range(10):
+        v = r.inputs[j]
+        mags = list(d.magnets)
+        for i, side in ((d.left_index, "left"), (d.right_index, "right")):
+            mags[i] = dataclasses.replace(mags[i], radius=float(v[col["magnets.radius." + side]]),
+                                          length=float(v[col["magnets.length." + side]]))
+        an = analyse(d.replace(magnets=tuple(mags)).model())
+        assert an.center is not None
+        f0 = math.sqrt(an.center.det) / (2 * math.pi)
+        assert r.outputs["small_amplitude_frequency_hz"][j] == pytest.approx(f0, rel=1e-12)

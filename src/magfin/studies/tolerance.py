@@ -45,6 +45,7 @@ from magfin.studies.sobol import SobolIndex, sobol_index
 from magfin.studies.tolerance_banks import (
     BANK_NODES,
     BANK_RTOL,
+    BankError,
     LawBank,
     make_bank,
     shape_terms,
@@ -333,11 +334,21 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
             failed |= bad
     bank_design = tdim.relaxed(design) if magpylib else loose
     nodes, rtol = (tmag.BANK_NODES, tmag.BANK_RTOL) if magpylib else (BANK_NODES, BANK_RTOL)
-    banks = tuple(
-        make_bank(bank_design, dims, t, cols, [(tables[j].lo, tables[j].hi) for j in cols],
-                  float(nominal.positions[t]), _contact(nominal, t), nodes=nodes, rtol=rtol)
-        for t in range(len(nominal.laws))
-        if (cols := tuple(j for j in range(len(dims)) if t in free[j])))
+    try:
+        banks = tuple(
+            make_bank(bank_design, dims, t, cols, [(tables[j].lo, tables[j].hi) for j in cols],
+                      float(nominal.positions[t]), _contact(nominal, t), nodes=nodes, rtol=rtol)
+            for t in range(len(nominal.laws))
+            if (cols := tuple(j for j in range(len(dims)) if t in free[j])))
+    except BankError:
+        # shape spreads too wide for a bank to follow: build by build instead, if it fits
+        tdir.direct_seconds(design, samples, evaluated, amplitude=amplitude is not None)
+        return _direct(design, spreads, dims, va, vb, m_sens, seed, amplitude, n_turns, {
+            "seed": seed, "sampling": sampling, "distribution": distribution,
+            "force_law": design.force_law, "design": design.name, "amplitude": amplitude,
+            "turns_samples": n_turns if n_turns else None,
+            "turns_method": None if amplitude is None else TURNS_METHOD,
+            "bank": "no bank of tables follows these spreads: build by build"})
     geo = tf.Geometry.of(design, dims)
     nom = tr.fixed_points(tb.compose(nominal, tables, np.array([[d.nominal for d in dims]]),
                                      banks), np.arange(1), keep_roots=True)

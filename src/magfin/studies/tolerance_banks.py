@@ -39,6 +39,13 @@ FloatArray = NDArray[np.float64]
 #: Chebyshev points per shape dimension tried, in turn (9 reach ~1e-12 for spreads of a few
 #: per cent; the points of two sizes are not nested, so each try builds its tables anew).
 BANK_NODES = (9, 13, 17)
+
+
+class BankError(MagfinError):
+    """No bank of at most :data:`MAX_BANK` tables follows the spreads to the tolerance (the
+    study then evaluates its builds one by one, :mod:`magfin.studies.tolerance_direct`)."""
+
+
 #: Largest relative disagreement of a bank with the law it stands for (its rounding is ~1e-14;
 #: the fixed points then move by about this relative amount). Every law of a bank is evaluated
 #: at every step, so the bank's size sets the cost: 1e-8 takes 9 points a dimension for spreads
@@ -323,7 +330,7 @@ def make_bank(design: Design, dims: tuple[Dimension, ...], term: int, cols: tupl
                 err = max(err, float(np.max(np.abs(f - g) / size)))
         if err <= rtol:
             return bank
-    raise MagfinError("--spread", [dims[j].label for j in cols], "shape spreads whose "
-                      f"tabulated law a bank of at most {MAX_BANK} tables ({nodes[-1]} points a "
-                      f"dimension) follows to {rtol:g} (off by {err:.2g}); narrower spreads, "
-                      "or force_law = \"dipole\"")
+    raise BankError("--spread", [dims[j].label for j in cols], "shape spreads whose "
+                    f"tabulated law a bank of at most {MAX_BANK} tables ({nodes[-1]} points a "
+                    f"dimension) follows to {rtol:g} (off by {err:.2g}); narrower spreads, "
+                    "or force_law = \"dipole\"")
