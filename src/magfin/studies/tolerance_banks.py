@@ -43,7 +43,17 @@ BANK_NODES = (9, 13, 17)
 
 class BankError(MagfinError):
     """No bank of at most :data:`MAX_BANK` tables follows the spreads to the tolerance (the
-    study then evaluates its builds one by one, :mod:`magfin.studies.tolerance_direct`)."""
+    study then evaluates its builds one by one, :mod:`magfin.studies.tolerance_direct`).
+
+    Parameters
+    ----------
+    parameter : str
+        ``"--spread"``.
+    value : Any
+        The spreads' labels.
+    allowed : str
+        What a bank would need, in words.
+    """
 
 
 #: Largest relative disagreement of a bank with the law it stands for (its rounding is ~1e-14;
