@@ -393,3 +393,20 @@ def test_one_step_per_sample_is_solve_ivps_step(tmp_path: Path, where: str) -> N
     np.testing.assert_allclose(fast.x, slow.x, rtol=0, atol=1e-12 * ex.amplitude)
     np.testing.assert_allclose(fast.force, slow.force, rtol=1e-9,
                                atol=1e-12 * float(np.max(np.abs(slow.force))))
+
+
+def test_a_rejected_period_goes_to_solve_ivp() -> None:
+    """Where the one plain-float step is rejected (a period too long for the tolerance), the
+    held period is solve_ivp's, the same as with one_step=False: the fallback is reached."""
+    from magfin.firmware.held_force import HeldForce
+    from magfin.integrate.dop853_scalar import dop853_step
+    from magfin.physics.model import scalar_acceleration
+
+    model = _design(0.1).model()
+    dt, rtol, atol = 0.05, 1e-12, (1e-15, 1e-13)  # 50 ms: a quarter of a period in one step
+    y = np.array([A, 0.0])
+    free = scalar_acceleration(model)
+    assert dop853_step(lambda x, v: free(x, v) + 0.1, A, 0.0, dt, rtol, *atol)[2] >= 1
+    fast = HeldForce(model, dt, rtol, atol)(y, 0.1)
+    slow = HeldForce(model, dt, rtol, atol, one_step=False)(y, 0.1)
+    np.testing.assert_array_equal(fast, slow)

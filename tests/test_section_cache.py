@@ -106,9 +106,14 @@ def test_a_damaged_entry_is_a_miss(tmp_path: Path, cache_on: Path) -> None:
     a = _state(tmp_path / "a")
     SectionCache(toml).run("step", a, lambda: _step(a, calls))
     (entry,) = cache_on.glob("*/*/*.pickle")
+    assert SectionCache(toml).has("step")
     entry.write_bytes(entry.read_bytes()[:20])  # truncated
     b = _state(tmp_path / "b")
-    assert SectionCache(toml).run("step", b, lambda: _step(b, calls)) is False
+    # has() is what reproduce decides on (what to give the second process): it must say miss
+    # for an entry that cannot be read, not only for one that is not there
+    cache = SectionCache(toml)
+    assert not cache.has("step")
+    assert cache.run("step", b, lambda: _step(b, calls)) is False
     assert len(calls) == 2 and b.turns == {0.1: 640.0}
 
 

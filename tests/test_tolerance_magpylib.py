@@ -334,3 +334,22 @@ def test_spreads_no_bank_follows_go_build_by_build(paper: Design,
         assert an.center is not None
         f0 = math.sqrt(an.center.det) / (2 * math.pi)
         assert r.outputs["small_amplitude_frequency_hz"][j] == pytest.approx(f0, rel=1e-12)
+
+
+def test_at_amplitude_is_the_vectorised_orbit(paper: Design) -> None:
+    """The build-by-build frequency at A and turns (tolerance_direct.at_amplitude:
+    natural_frequency, holding_accel, a Brent search of |k_f|) against the vectorised study's
+    (tolerance_orbit: its own period quadrature and golden-section search) on builds the
+    vectorised path takes (position and remanence spreads, damped): two codes, the same
+    definitions; both quadratures are good to ~1e-12 and the searches to ~1e-9 of |k_f|."""
+    from magfin.studies import tolerance_direct as tdir
+
+    a = 1e-3
+    d = paper.override(damping_ratio=0.1)
+    r = tolerance(d, parse_spreads(["magnets.position=2e-4", "magnets.remanence=0.03"]),
+                  samples=6, seed=7, amplitude=a, turns_samples=0, sensitivity=False)
+    dims = tdim.dimensions(d, r.spreads)
+    for j in range(6):
+        f, n = tdir.at_amplitude(tdim.build(d, dims, r.inputs[j]), a)
+        assert f == pytest.approx(r.outputs["frequency_hz"][j], rel=1e-10)
+        assert n == pytest.approx(r.outputs["turns"][j], rel=1e-8)

@@ -26,7 +26,19 @@ class MagfinError(ValueError):
         self.parameter = parameter
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{parameter} = {value!r} is not allowed: expected {allowed}")
+        super().__init__(f"{parameter} = {_short(value)} is not allowed: expected {allowed}")
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, str, Any, str]]:
+        """Pickle by the three arguments (an error raised in a worker process reaches its
+        parent as itself; the default pickles the message alone, which this ``__init__``
+        cannot take, nor a subclass's own).
+
+        Returns
+        -------
+        (callable, tuple)
+            :func:`_rebuild` and (class, parameter, value, allowed).
+        """
+        return (_rebuild, (type(self), self.parameter, self.value, self.allowed))
 
     def renamed(self, names: dict[str, str]) -> MagfinError:
         """The same error naming the parameter as the caller knows it (e.g. a CLI flag).
@@ -42,6 +54,28 @@ class MagfinError(ValueError):
             A new error with the same value and allowed range.
         """
         return MagfinError(names.get(self.parameter, self.parameter), self.value, self.allowed)
+
+
+def _short(value: Any, limit: int = 120) -> str:
+    """``repr(value)``, or for a long sequence its first and last items and its length (one
+    readable line, not the thousand positions of an orbit)."""
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    try:
+        items = list(value)
+    except TypeError:
+        return text[:limit] + "..."
+    if len(items) > 2:
+        return f"[{items[0]!r}, ..., {items[-1]!r}] ({len(items)} values)"
+    return text[:limit] + "..."
+
+
+def _rebuild(cls: type[MagfinError], parameter: str, value: Any, allowed: str) -> MagfinError:
+    """A pickled :class:`MagfinError` (or subclass) with its parameter, value and range."""
+    err = cls.__new__(cls)
+    MagfinError.__init__(err, parameter, value, allowed)
+    return err
 
 
 def check_finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False,

@@ -40,6 +40,7 @@ and then a plane one, infinite, normal to the plate.
 from __future__ import annotations
 
 import math
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -272,6 +273,7 @@ def _mirror_index(lattice: PanelLattice) -> NDArray[np.intp] | None:
 _FACTORED: OrderedDict[tuple[bytes, float | None, bool], tuple[FloatArray, NDArray[np.intc]]] = (
     OrderedDict())
 _FACTORED_KEEP = 8  # lattices whose factorisation is kept (a fin's coarse, fine and half)
+_FACTORED_LOCK = threading.Lock()
 
 
 def _factored(lattice: PanelLattice, wall_x: float | None, folded: bool
@@ -283,10 +285,11 @@ def _factored(lattice: PanelLattice, wall_x: float | None, folded: bool
     import scipy.linalg
 
     key = (lattice.corners.tobytes(), wall_x, folded)
-    hit = _FACTORED.get(key)
-    if hit is not None:
-        _FACTORED.move_to_end(key)
-        return hit
+    with _FACTORED_LOCK:
+        hit = _FACTORED.get(key)
+        if hit is not None:
+            _FACTORED.move_to_end(key)
+            return hit
     if folded:
         mirror = _mirror_index(lattice)
         assert mirror is not None
@@ -296,9 +299,10 @@ def _factored(lattice: PanelLattice, wall_x: float | None, folded: bool
     else:
         a = _influence(lattice, lattice.centres, wall_x)
     lu = scipy.linalg.lu_factor(a, overwrite_a=True, check_finite=False)
-    _FACTORED[key] = lu
-    if len(_FACTORED) > _FACTORED_KEEP:
-        _FACTORED.popitem(last=False)
+    with _FACTORED_LOCK:
+        _FACTORED[key] = lu
+        if len(_FACTORED) > _FACTORED_KEEP:
+            _FACTORED.popitem(last=False)
     return lu
 
 

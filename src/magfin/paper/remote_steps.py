@@ -21,11 +21,13 @@ import os
 import shutil
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from multiprocessing.pool import AsyncResult, Pool
 from pathlib import Path
 from typing import Any
 
+from magfin.core.errors import MagfinError
 from magfin.core.workers import die_with_parent
 from magfin.design import Design
 from magfin.paper.run_state import RunState
@@ -52,6 +54,8 @@ class RemoteSection:
     remote : bool
         Compute it in the second process (else in the first, when its step comes: the split
         that balances the two processes' CPU-seconds, ``benchmarks/bench_reproduce.py``).
+    heading : str
+        The section's heading where it says it was not computed (a design it refuses).
     """
 
     label: str
@@ -61,23 +65,27 @@ class RemoteSection:
     figure: str
     what: str
     remote: bool = True
+    heading: str = ""
 
 
 #: The sections of the design alone, in the order the worker computes them.
 SECTIONS = (
     RemoteSection("controllers compared", "controllers",
                   "magfin.paper.extensions:controllers_section", "controllers", "controllers",
-                  "controllers x damping ratios"),
+                  "controllers x damping ratios", heading="Controllers compared"),
     RemoteSection("force laws", "force_laws", "magfin.paper.extensions:laws_section",
                   "force_laws", "dipole_error", "the design under both force laws",
-                  remote=False),
+                  remote=False, heading="Force laws"),
     RemoteSection("fin in water", "fluid", "magfin.paper.extensions:fluid_section", "fluid",
-                  "fluid", "the fin in water beside the paper's stand-in"),
+                  "fluid", "the fin in water beside the paper's stand-in",
+                  heading="The fin in water"),
     RemoteSection("tolerances", "tolerance", "magfin.paper.tolerance_section:tolerance_section",
-                  "tolerance", "tolerance", "the design under manufacturing spreads"),
+                  "tolerance", "tolerance", "the design under manufacturing spreads",
+                  heading="Manufacturing tolerances"),
     RemoteSection("controller as firmware", "firmware",
                   "magfin.paper.firmware_section:firmware_section", "firmware", "firmware",
-                  "the law as C at 1 kHz against the continuous law", remote=False),
+                  "the law as C at 1 kHz against the continuous law", remote=False,
+                  heading="The controller as firmware"),
 )
 
 
@@ -141,7 +149,13 @@ def section_files(spec: RemoteSection, design: Design, staging: str) -> Timed:
     """
     def compute() -> tuple[Any, Any, list[str]]:
         mod, name = spec.function.split(":")
-        blocks, rows, fig = getattr(importlib.import_module(mod), name)(design)
+        try:
+            blocks, rows, fig = getattr(importlib.import_module(mod), name)(design)
+        except MagfinError as exc:  # a design the section cannot take: said, not fatal
+            from magfin.paper.document import Heading, Para
+
+            return [Heading(spec.heading), Para(f"Not computed for this design: {exc}.",
+                                                note=True)], [], []
         names: list[str] = []
         if fig is not None:
             from magfin.paper.figures import write_figure
@@ -189,7 +203,7 @@ class _Deferred:
     function: Callable[..., Timed]
     args: tuple[Any, ...]
 
-    def get(self) -> Timed:
+    def result(self) -> Timed:
         return self.function(*self.args)
 
 
@@ -208,14 +222,22 @@ class Worker:
     def __init__(self, staging: Path, *, inline: bool = False) -> None:
         self.staging = staging
         self.inline = inline
-        self._pool: Pool | None = None
-        self.pending: dict[str, AsyncResult[Timed] | _Deferred] = {}
+        self._pool: ProcessPoolExecutor | None = None
+        self.pending: dict[str, Future[Timed] | _Deferred] = {}
 
-    def _start(self) -> Pool:
+    def _start(self) -> ProcessPoolExecutor:
+        # a process pool that fails its futures if the worker dies (multiprocessing.Pool would
+        # wait for a replacement forever); the worker dies with this process
         if self._pool is None:
-            self._pool = multiprocessing.get_context("spawn").Pool(
-                1, initializer=die_with_parent, initargs=(os.getpid(),))
+            self._pool = ProcessPoolExecutor(
+                1, mp_context=multiprocessing.get_context("spawn"), initializer=die_with_parent,
+                initargs=(os.getpid(),))
         return self._pool
+
+    def _submit(self, function: Callable[..., Timed], *args: Any) -> Future[Timed] | _Deferred:
+        if self.inline:
+            return _Deferred(function, args)
+        return self._start().submit(function, *args)
 
     def call(self, label: str, function: str, *args: Any) -> None:
         """Submit ``function(*args)`` under ``label`` (see :func:`timed_call`).
@@ -229,10 +251,7 @@ class Worker:
         *args : Any
             Its arguments.
         """
-        if self.inline:
-            self.pending[label] = _Deferred(timed_call, (function, *args))
-        else:
-            self.pending[label] = self._start().apply_async(timed_call, (function, *args))
+        self.pending[label] = self._submit(timed_call, function, *args)
 
     def sections(self, specs: Sequence[RemoteSection], design: Design) -> None:
         """Submit the sections ``specs`` of ``design``.
@@ -246,9 +265,8 @@ class Worker:
         """
         for spec in specs:
             args = (spec, design, str(self.staging))
-            self.pending[spec.label] = (
-                _Deferred(section_files, args) if self.inline or not spec.remote else
-                self._start().apply_async(section_files, args))
+            self.pending[spec.label] = (_Deferred(section_files, args) if not spec.remote else
+                                        self._submit(section_files, *args))
 
     def get(self, label: str) -> Timed | None:
         """The result submitted under ``label`` (waiting for it), or None if none was.
@@ -261,17 +279,35 @@ class Worker:
         Returns
         -------
         Timed or None
+
+        Raises
+        ------
+        MagfinError
+            What the step raised (a design it refuses), or, if the second process died (killed,
+            out of memory), saying so.
         """
         pending = self.pending.get(label)
-        return None if pending is None else pending.get()
+        if pending is None:
+            return None
+        try:
+            return pending.result()
+        except BrokenProcessPool as exc:
+            raise MagfinError("reproduce", label, "a second process that runs to the end (it "
+                              f"stopped: {exc}; out of memory?)") from None
 
     def terminate(self) -> None:
         """Stop the worker at once (a failed or interrupted run)."""
         if self._pool is not None:
-            self._pool.terminate()
+            procs = list((getattr(self._pool, "_processes", None) or {}).values())
+            for proc in procs:
+                proc.terminate()
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                proc.join(timeout=10)
+            self._pool = None
 
     def close(self) -> None:
         """Let the worker finish and wait for it."""
         if self._pool is not None:
-            self._pool.close()
-            self._pool.join()
+            self._pool.shutdown(wait=True)
+            self._pool = None

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from magfin.control import DEFAULT_AMPLITUDE
+from magfin.core.errors import MagfinError
 from magfin.core.progress import ProgressCallback
 from magfin.core.progress import report as report_progress
 from magfin.design import Design
@@ -45,11 +47,20 @@ from magfin.paper.document import (
     to_markdown,
 )
 from magfin.paper.narrative import figure_caption, number_tables, summary_items
-from magfin.paper.remote_steps import SECTIONS, RemoteSection, Timed, Worker, record_section
+from magfin.paper.remote_steps import (
+    SECTIONS,
+    RemoteSection,
+    Timed,
+    Worker,
+    record_section,
+    section_files,
+    timed_call,
+)
 from magfin.paper.report_figures import FIGURE_SPECS, figure_task, keep_figure
 from magfin.paper.run_state import RunState
 from magfin.paper.section_cache import SectionCache
 from magfin.paper.sections import (
+    CONTROL_FUNCTION,
     CONTROL_STEP,
     DYNAMICS_FIGURES,
     backbone_section,
@@ -58,6 +69,7 @@ from magfin.paper.sections import (
     dynamics_section,
     figure_assumptions,
     start_control,
+    trackable,
 )
 from magfin.paper.tables import (
     Assumption,
@@ -149,7 +161,8 @@ EXTENSION_FIGURES = ("dipole_error", "controllers", "fluid", "tolerance")
 def _remote(run: RunState, worker: Worker, spec: RemoteSection) -> None:
     """Record a section the worker computed (see :mod:`magfin.paper.remote_steps`)."""
     result = worker.get(spec.label)
-    assert result is not None  # submitted when not cached, and only then is this step run
+    if result is None:  # not submitted (the cache had it, then failed to restore): here
+        result = section_files(spec, run.design, str(worker.staging))
     record_section(run, spec, result, worker.staging)
     if spec.remote and not worker.inline:
         run.worker_timings[spec.label] = (result.cpu, result.wall)
@@ -280,8 +293,9 @@ def _document(run: RunState, keys: tuple[Comparison, ...], seconds: float) -> li
     blocks += [Heading("How this report was made"),
                Para(f"magfin reproduce{'' if rep else ' --design FILE'} --out DIR; "
                     f"{seconds:.1f} s in all"
-                    + ("; the closed-loop runs ran in a second process while the figures were "
-                       "drawn" if run.turns is not None else "") + f". Steps: {steps}.")]
+                    + ("; the closed loops, the controllers, the fin in water and the "
+                       "tolerances ran in a second process while the figures were drawn"
+                       if run.worker_timings else "") + f". Steps: {steps}.")]
     return blocks
 
 
@@ -386,10 +400,17 @@ def report_steps(run: RunState, worker: Worker) -> list[tuple[str, Callable[[], 
     """
     design = run.design
 
-    def controlled(label: str) -> Timed | None:
-        result = worker.get(label)
-        if result is not None:
-            run.worker_timings[label] = (result.cpu, result.wall)
+    def controlled(label: str) -> Timed | MagfinError | None:
+        try:
+            result = worker.get(label)
+            if result is None and trackable(run):  # not submitted (see _remote): here
+                result = timed_call(CONTROL_FUNCTION, design, DEFAULT_AMPLITUDE)
+            elif result is not None and not worker.inline:
+                run.worker_timings[label] = (result.cpu, result.wall)
+        except MagfinError as exc:  # e.g. the orbit runs into a winding: said, not fatal
+            if exc.parameter == "reproduce":  # the second process died
+                raise
+            return exc
         return result
 
     return [

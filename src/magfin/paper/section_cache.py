@@ -161,6 +161,7 @@ class SectionCache:
         self.design_toml = design_toml
         self.ignores = dict(ignores or {})
         self._parts = tomllib.loads(design_toml)
+        self._held: dict[str, StepRecord] = {}
         self.hits: list[str] = []
         self.misses: list[str] = []
 
@@ -212,7 +213,9 @@ class SectionCache:
         return self.root / k[:2] / f"{k}.pickle"
 
     def has(self, label: str) -> bool:
-        """Whether ``label`` has an entry (checked before a run decides what to start).
+        """Whether ``label`` has an entry that loads (checked before a run decides what to
+        start); the entry is kept for :meth:`run`, so that what was decided on is what is
+        restored (an entry that cannot be read is a miss here too).
 
         Parameters
         ----------
@@ -223,7 +226,13 @@ class SectionCache:
         -------
         bool
         """
-        return self.enabled and self._path(label).is_file()
+        if not self.enabled:
+            return False
+        record = self._held.get(label) or self._load(label)
+        if record is None:
+            return False
+        self._held[label] = record
+        return True
 
     def run(self, label: str, run: RunState, compute: Any) -> bool:
         """Restore step ``label`` into ``run`` from the cache, or call ``compute()`` and store
@@ -243,7 +252,7 @@ class SectionCache:
         bool
         """
         if self.enabled:
-            record = self._load(label)
+            record = self._held.pop(label, None) or self._load(label)
             if record is not None:
                 self._apply(record, run)
                 self.hits.append(label)

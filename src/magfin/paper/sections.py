@@ -29,8 +29,9 @@ from magfin.paper.tables import (
 )
 from magfin.studies.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable
 
-#: The step whose closed-loop runs go to the second process.
+#: The step whose closed-loop runs go to the second process, and what it calls there.
 CONTROL_STEP = "closed loop, coils and Fig. 6"
+CONTROL_FUNCTION = "magfin.studies.solenoid:turns_versus_damping"
 
 #: Where the report's digest of the backbone table samples it, as fractions of the distance to
 #: the separatrix (the CSV holds every point).
@@ -89,11 +90,10 @@ def start_control(run: RunState, worker: Worker) -> None:
         The report's second process.
     """
     if trackable(run):
-        worker.call(CONTROL_STEP, "magfin.studies.solenoid:turns_versus_damping", run.design,
-                    DEFAULT_AMPLITUDE)
+        worker.call(CONTROL_STEP, CONTROL_FUNCTION, run.design, DEFAULT_AMPLITUDE)
 
 
-def control_section(run: RunState, pending: Timed | None) -> None:
+def control_section(run: RunState, pending: Timed | MagfinError | None) -> None:
     """Closed loop at the solenoid table's damping ratios: metrics, coil sizing and Fig. 6.
 
     ``pending`` is the worker's table (None when the design cannot be tracked).
@@ -102,9 +102,9 @@ def control_section(run: RunState, pending: Timed | None) -> None:
     ----------
     run : RunState
         The running report.
-    pending : Timed or None
+    pending : Timed, MagfinError or None
         The worker's :class:`~magfin.studies.solenoid.SolenoidTable` (see
-        :func:`start_control`).
+        :func:`start_control`), or why the closed loop could not run on this design.
     """
     try:  # the paper's tuning, time-scaled to this plant
         gains = pid_gains(run.model.conservative())
@@ -126,6 +126,9 @@ def control_section(run: RunState, pending: Timed | None) -> None:
         Assumption("copper fill factor of the winding (for its cross-section only)",
                    f"{FILL_FACTOR:g}", "magfin.studies.solenoid.FILL_FACTOR"),
     ]
+    if isinstance(pending, MagfinError):
+        run.figures["fig6"] = f"the closed loop could not run on this design: {pending}"
+        return
     if pending is None:
         run.figures["fig6"] = (
             "it needs a center, and this design has none" if run.analysis.center is None else

@@ -36,8 +36,8 @@ Dimension = Any
 #: :data:`magfin.studies.tolerance_magpylib.MAGPYLIB_TABLE_S` each.
 BUILD_S = {"dipole": 0.0045, "exact": 0.057, "magpylib": 2 * tmag.MAGPYLIB_TABLE_S + 0.06}
 #: CPU-seconds :func:`at_amplitude` adds to a build (the orbit's period, loss and the coil's
-#: least k_f).
-AMPLITUDE_S = 0.03
+#: least k_f: 0.135-0.142 CPU-s measured on the paper's design, dipole and exact laws).
+AMPLITUDE_S = 0.15
 #: The dimensions that change a magnet's law's shape (the fin magnet's change every magnet's).
 SHAPE = ("magnets.radius", "magnets.length", "fin_magnet.radius", "fin_magnet.length")
 #: Shape dimensions of one magnet a bank follows (two: a 17 x 17 grid at most).
@@ -152,11 +152,15 @@ def at_amplitude(build: Design, amplitude: float) -> tuple[float, float]:
         return f, 0.0
     pair = build.coil_pair()
     x = np.linspace(lo, hi, 401)
-    kf = np.abs(pair.force_per_ampere(x))
-    k = int(np.argmin(kf))
-    best = minimize_scalar(lambda s: abs(float(pair.force_per_ampere(s))),
-                           bounds=(float(x[max(k - 1, 0)]), float(x[min(k + 1, x.size - 1)])),
-                           method="bounded", options={"xatol": 1e-12 * (hi - lo)})
+    try:
+        kf = np.abs(pair.force_per_ampere(x))
+        k = int(np.argmin(kf))
+        best = minimize_scalar(lambda s: abs(float(pair.force_per_ampere(s))),
+                               bounds=(float(x[max(k - 1, 0)]),
+                                       float(x[min(k + 1, x.size - 1)])),
+                               method="bounded", options={"xatol": 1e-12 * (hi - lo)})
+    except MagfinError:  # the orbit runs into a winding: no turns hold it (as the vectorised)
+        return f, math.nan
     least = min(float(kf[k]), float(best.fun))
     return f, pair.winding.n * build.mass * u / (build.coil.current_limit * least)
 

@@ -1,0 +1,55 @@
+"""The report's second process (magfin.paper.remote_steps): what a step raises there reaches the
+report as itself, and a worker that dies is an error, not a report that waits forever."""
+
+from __future__ import annotations
+
+import math
+import pickle
+from pathlib import Path
+
+import pytest
+
+from magfin.core.errors import MagfinError
+from magfin.dynamics.simulate import IntegrationError
+from magfin.paper.remote_steps import Worker
+from magfin.studies.tolerance_banks import BankError
+
+
+@pytest.mark.parametrize("error", [MagfinError("mass", -1.0, "a mass > 0 (kg)"),
+                                   BankError("--spread", ["magnets.radius"], "narrower"),
+                                   IntegrationError(1.0, 2.0, "stiff")])
+def test_errors_pickle_as_themselves(error: MagfinError) -> None:
+    # a worker's exception crosses to its parent by pickle: the default pickles the message
+    # alone, which MagfinError's three-argument __init__ cannot take (the parent's result
+    # thread died and the report waited for ever)
+    back = pickle.loads(pickle.dumps(error))
+    assert type(back) is type(error) and str(back) == str(error)
+    assert (back.parameter, back.value, back.allowed) == (error.parameter, error.value,
+                                                          error.allowed)
+
+
+def test_a_long_value_is_one_readable_line() -> None:
+    text = str(MagfinError("x", [1e-3 * k for k in range(4001)], "positions inside [-1, 1] m"))
+    assert "(4001 values)" in text and len(text) < 200
+
+
+def test_a_step_that_raises_in_the_worker_raises_here(tmp_path: Path) -> None:
+    worker = Worker(tmp_path)
+    try:
+        worker.call("refused", "magfin.core.errors:check_finite", "mass", math.nan)
+        with pytest.raises(MagfinError) as err:
+            worker.get("refused")
+        assert err.value.parameter == "mass"
+    finally:
+        worker.close()
+
+
+def test_a_worker_that_dies_is_an_error_not_a_wait(tmp_path: Path) -> None:
+    worker = Worker(tmp_path)
+    try:
+        worker.call("killed", "os:_exit", 3)
+        with pytest.raises(MagfinError) as err:
+            worker.get("killed")
+        assert err.value.parameter == "reproduce" and "second process" in str(err.value)
+    finally:
+        worker.terminate()
