@@ -53,3 +53,24 @@ def test_a_worker_that_dies_is_an_error_not_a_wait(tmp_path: Path) -> None:
         assert err.value.parameter == "reproduce" and "second process" in str(err.value)
     finally:
         worker.terminate()
+
+
+def test_a_section_the_design_refuses_is_a_note(tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    # e.g. a coil moved so far in that the orbit runs into its winding: the fin in water says
+    # so in the report, where before the whole report failed
+    from magfin.design.files import paper_design
+    from magfin.paper import extensions
+    from magfin.paper.document import Heading, Para
+    from magfin.paper.remote_steps import SECTIONS, section_files
+
+    def refuses(design: object) -> object:
+        raise MagfinError("x", 3e-3, "positions inside the fit's interval [-1.8, 1.8] mm")
+
+    monkeypatch.setattr(extensions, "fluid_section", refuses)
+    (spec,) = [s for s in SECTIONS if s.key == "fluid"]
+    blocks, rows, files = section_files(spec, paper_design(), str(tmp_path)).value
+    assert rows == [] and files == []
+    assert isinstance(blocks[0], Heading) and blocks[0].text == spec.heading
+    assert isinstance(blocks[1], Para)
+    assert "Not computed for this design: x = 0.003" in blocks[1].text
