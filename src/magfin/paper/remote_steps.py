@@ -21,9 +21,8 @@ import os
 import shutil
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from multiprocessing.pool import AsyncResult, Pool
 from pathlib import Path
 from typing import Any
 
@@ -222,22 +221,24 @@ class Worker:
     def __init__(self, staging: Path, *, inline: bool = False) -> None:
         self.staging = staging
         self.inline = inline
-        self._pool: ProcessPoolExecutor | None = None
-        self.pending: dict[str, Future[Timed] | _Deferred] = {}
+        self._pool: Pool | None = None
+        self._workers: list[Any] = []
+        self.pending: dict[str, AsyncResult[Timed] | _Deferred] = {}
 
-    def _start(self) -> ProcessPoolExecutor:
-        # a process pool that fails its futures if the worker dies (multiprocessing.Pool would
-        # wait for a replacement forever); the worker dies with this process
+    def _start(self) -> Pool:
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(
-                1, mp_context=multiprocessing.get_context("spawn"), initializer=die_with_parent,
-                initargs=(os.getpid(),))
+            self._pool = multiprocessing.get_context("spawn").Pool(
+                1, initializer=die_with_parent, initargs=(os.getpid(),))
+            # the processes it started: a pool replaces a worker that dies and never finishes
+            # the task that worker had, so get() watches these
+            self._workers = list(getattr(self._pool, "_pool", []))
         return self._pool
 
-    def _submit(self, function: Callable[..., Timed], *args: Any) -> Future[Timed] | _Deferred:
+    def _submit(self, function: Callable[..., Timed], *args: Any
+                ) -> AsyncResult[Timed] | _Deferred:
         if self.inline:
             return _Deferred(function, args)
-        return self._start().submit(function, *args)
+        return self._start().apply_async(function, args)
 
     def call(self, label: str, function: str, *args: Any) -> None:
         """Submit ``function(*args)`` under ``label`` (see :func:`timed_call`).
@@ -289,25 +290,36 @@ class Worker:
         pending = self.pending.get(label)
         if pending is None:
             return None
-        try:
+        if isinstance(pending, _Deferred):
             return pending.result()
-        except BrokenProcessPool as exc:
-            raise MagfinError("reproduce", label, "a second process that runs to the end (it "
-                              f"stopped: {exc}; out of memory?)") from None
+        while True:
+            try:
+                return pending.get(timeout=0.5)
+            except multiprocessing.TimeoutError:
+                dead = [w.exitcode for w in self._workers if w.exitcode is not None]
+                if dead:
+                    raise MagfinError("reproduce", label, "a second process that runs to the "
+                                      f"end (it stopped with exit code {dead[0]}; out of "
+                                      "memory?)") from None
 
     def terminate(self) -> None:
         """Stop the worker at once (a failed or interrupted run)."""
-        if self._pool is not None:
-            procs = list((getattr(self._pool, "_processes", None) or {}).values())
-            for proc in procs:
+        if self._pool is None:
+            return
+        if any(w.exitcode is not None for w in self._workers):
+            # a worker that died may hold the task queue's lock, and Pool.terminate() would
+            # wait for it for ever: stop the processes themselves (the pool's threads are
+            # daemons)
+            for proc in list(getattr(self._pool, "_pool", [])):
                 proc.terminate()
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            for proc in procs:
                 proc.join(timeout=10)
             self._pool = None
+            return
+        self._pool.terminate()
 
     def close(self) -> None:
         """Let the worker finish and wait for it."""
         if self._pool is not None:
-            self._pool.shutdown(wait=True)
+            self._pool.close()
+            self._pool.join()
             self._pool = None
