@@ -121,8 +121,17 @@ def timed_call(function: str, *args: Any) -> Timed:
     -------
     Timed
     """
+    return _timed(_resolve(function), *args)
+
+
+def _resolve(function: str) -> Callable[..., Any]:
+    """The function named ``"module:name"`` (looked up when called: a replaced one is seen)."""
     mod, name = function.split(":")
-    fn = getattr(importlib.import_module(mod), name)
+    fn: Callable[..., Any] = getattr(importlib.import_module(mod), name)
+    return fn
+
+
+def _timed(fn: Callable[..., Any], *args: Any) -> Timed:
     c0, w0 = time.process_time(), time.perf_counter()
     value = fn(*args)
     return Timed(value, time.process_time() - c0, time.perf_counter() - w0)
@@ -147,9 +156,8 @@ def section_files(spec: RemoteSection, design: Design, staging: str) -> Timed:
         value: (blocks, rows, file names written into ``staging``).
     """
     def compute() -> tuple[Any, Any, list[str]]:
-        mod, name = spec.function.split(":")
         try:
-            blocks, rows, fig = getattr(importlib.import_module(mod), name)(design)
+            blocks, rows, fig = _resolve(spec.function)(design)
         except MagfinError as exc:  # a design the section cannot take: said, not fatal
             from magfin.paper.document import Heading, Para
 
@@ -163,9 +171,7 @@ def section_files(spec: RemoteSection, design: Design, staging: str) -> Timed:
             names = [p.name for p in write_figure(fig, folder, spec.figure)]
         return blocks, rows, names
 
-    c0, w0 = time.process_time(), time.perf_counter()
-    value = compute()
-    return Timed(value, time.process_time() - c0, time.perf_counter() - w0)
+    return _timed(compute)
 
 
 def record_section(run: RunState, spec: RemoteSection, result: Timed, staging: Path) -> None:

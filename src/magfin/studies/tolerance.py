@@ -313,12 +313,13 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
     va = np.column_stack([d.value(za[:, j]) for j, d in enumerate(dims)])
     vb = None if zb is None else np.column_stack([d.value(zb[:, j]) for j, d in enumerate(dims)])
     every = va if vb is None else np.vstack([va, vb])
+    # what every path's result states about the study
+    stated = {"seed": seed, "sampling": sampling, "distribution": distribution,
+              "force_law": design.force_law, "design": design.name, "amplitude": amplitude,
+              "turns_samples": n_turns if n_turns else None,
+              "turns_method": None if amplitude is None else TURNS_METHOD}
     if direct:
-        return _direct(design, spreads, dims, va, vb, m_sens, seed, amplitude, n_turns, {
-            "seed": seed, "sampling": sampling, "distribution": distribution,
-            "force_law": design.force_law, "design": design.name, "amplitude": amplitude,
-            "turns_samples": n_turns if n_turns else None,
-            "turns_method": None if amplitude is None else TURNS_METHOD})
+        return _direct(design, spreads, dims, va, vb, m_sens, seed, amplitude, n_turns, stated)
     tables, failed, reasons = [], np.zeros(samples, dtype=bool), {}
     # under magpylib's law the tables are the dipole proxy's, the banks magpylib's own
     loose = tdim.relaxed(tmag.proxy(design) if magpylib else design)
@@ -344,11 +345,7 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
         # shape spreads too wide for a bank to follow: build by build instead, if it fits
         tdir.direct_seconds(design, samples, evaluated, amplitude=amplitude is not None)
         return _direct(design, spreads, dims, va, vb, m_sens, seed, amplitude, n_turns, {
-            "seed": seed, "sampling": sampling, "distribution": distribution,
-            "force_law": design.force_law, "design": design.name, "amplitude": amplitude,
-            "turns_samples": n_turns if n_turns else None,
-            "turns_method": None if amplitude is None else TURNS_METHOD,
-            "bank": "no bank of tables follows these spreads: build by build"})
+            **stated, "bank": "no bank of tables follows these spreads: build by build"})
     geo = tf.Geometry.of(design, dims)
     nom = tr.fixed_points(tb.compose(nominal, tables, np.array([[d.nominal for d in dims]]),
                                      banks), np.arange(1), keep_roots=True)
@@ -393,10 +390,7 @@ def tolerance(design: Design, spreads: Sequence[Spread], *, samples: int = 20_00
                             [(t.lo, t.hi) for t in tables], seed)
     nominal_q = {q: float(nom[q][0]) for q in ("small_amplitude_frequency_hz", "saddle_left",
                                                "saddle_right", "barrier", "center")}
-    settings = {"seed": seed, "sampling": sampling, "distribution": distribution,
-                "force_law": design.force_law, "design": design.name,
-                "amplitude": amplitude, "turns_samples": n_turns if n_turns else None,
-                "turns_method": None if amplitude is None else TURNS_METHOD,
+    settings = {**stated,
                 "general_search_builds": int(np.nansum(out.pop("general"))),
                 "sensitivity_rows": m_sens if vb is not None else 0, "check": check}
     return ToleranceResult(spreads, tuple(d.label for d in dims), va, out, reasons, sens,
