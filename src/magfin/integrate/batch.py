@@ -18,6 +18,9 @@ rounding):
     (two magnets, exponent 4) through a generated SIMD loop (:mod:`magfin.integrate.batch_kernel`).
     Used
     whenever the model is a power-law model (every :class:`magfin.physics.model.Model` today).
+    Work of one chunk (at most one block of trajectories, or ``parallel=False``) runs, when the
+    install compiled it, on the same kernel compiled ahead of time (:mod:`magfin.integrate.aot`):
+    the same numbers without importing numba, which costs a cold process more than such work.
 ``"numpy"``
     All trajectories advanced together, each with its own step, the stages evaluated with
     :func:`magfin.physics.model.force` on arrays: the fallback for models whose force laws are not
@@ -37,8 +40,8 @@ from magfin.core.errors import MagfinError, check_finite
 from magfin.core.jsonutil import clean
 from magfin.dynamics.equilibria import EquilibriumAnalysis, analyse
 from magfin.dynamics.simulate import DEFAULT_CONTACT
-from magfin.integrate import batch_kernel as bk
-from magfin.integrate import numpy_steps as ns
+from magfin.integrate import aot
+from magfin.integrate import kernel_layout as kl
 from magfin.integrate.kernel_inputs import chunks, power_law_constants, step_parameters
 from magfin.physics.contact import Contact, contact_positions
 from magfin.physics.energetics import energy
@@ -359,7 +362,7 @@ def _refine(run: Any, n: int, tolerance: float, max_refinements: int, omega: flo
     err = dict(zip(keys, _differences(loose, tight, omega), strict=True))
     taus = np.full(n, step)
     for _ in range(max_refinements):
-        todo = np.flatnonzero((err["q"] > tolerance) & (out["status"] != bk.STATUS_FAILED))
+        todo = np.flatnonzero((err["q"] > tolerance) & (out["status"] != kl.STATUS_FAILED))
         if todo.size == 0 or step / _REFINE < floor:
             break
         step /= _REFINE
@@ -372,7 +375,7 @@ def _refine(run: Any, n: int, tolerance: float, max_refinements: int, omega: flo
         for name in _PER_TRAJECTORY:
             out[name][todo] = getattr(new, name)
         taus[todo] = step
-    met = (err["q"] <= tolerance) & (out["status"] != bk.STATUS_FAILED)
+    met = (err["q"] <= tolerance) & (out["status"] != kl.STATUS_FAILED)
     return BatchResult(**out, grid_t=tight.grid_t, backend=tight.backend,
                        x_final_error=err["x"], v_final_error=err["v"], period_error=err["p"],
                        extremes_error=err["e"], tolerance_met=met, step_tolerance=taus)
@@ -384,20 +387,29 @@ def _run_once(model: Model, xa: NDArray[np.float64], va: NDArray[np.float64],
               parallel: bool, orbit: bool) -> BatchResult:
     """One run of every start at the step parameters ``p`` (batch_kernel.P_*)."""
     n = xa.size
-    S = np.empty((n, bk.N_SUMMARY))
+    S = np.empty((n, kl.N_SUMMARY))
     gx = np.empty((n, grid.size))
     gv = np.empty((n, grid.size))
     if use == "numba":
         assert constants is not None
         cs, xs, _ = constants
-        if parallel:
-            bk.kernel_parallel(xa, va, p, cs, xs, grid, S, gx, gv, bk.chunk_bounds(n, chunks(n)))
-        else:
-            bk.kernel_serial(xa, va, p, cs, xs, grid, S, gx, gv, bk.chunk_bounds(n, 1))
+        if parallel and n > kl.BLOCK:
+            from magfin.integrate import batch_kernel as bk
+
+            bk.kernel_parallel(xa, va, p, cs, xs, grid, S, gx, gv, kl.chunk_bounds(n, chunks(n)))
+        else:  # one chunk (or asked serial): the compiled module, if built, spares numba's import
+            args = (xa, va, p, cs, xs, grid, S, gx, gv, kl.chunk_bounds(n, 1))
+            kernel = aot.serial_kernel()
+            if kernel is not None:
+                aot.call_serial(kernel, *args)
+            else:
+                from magfin.integrate import batch_kernel as bk
+
+                bk.kernel_serial(*args)
     else:
         _run_numpy(model, xa, va, p, grid, S, gx, gv)
     if not orbit:
-        S[:, [bk.S_XMIN, bk.S_XMAX]] = np.nan
+        S[:, [kl.S_XMIN, kl.S_XMAX]] = np.nan
     return _result(S, grid, gx, gv, use)
 
 
@@ -405,6 +417,8 @@ def _run_numpy(model: Model, x0: NDArray[np.float64], v0: NDArray[np.float64],
                p: NDArray[np.float64], grid: NDArray[np.float64], S: NDArray[np.float64],
                gx: NDArray[np.float64], gv: NDArray[np.float64]) -> None:
     """All trajectories in lock-step, each with its own step; stages through model.force."""
+    from magfin.integrate import numpy_steps as ns
+
     def acc(x: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(acceleration(model, x, v), dtype=float)
 
@@ -423,29 +437,29 @@ def _run_numpy(model: Model, x0: NDArray[np.float64], v0: NDArray[np.float64],
             break
         ns.clip_steps(idx, T, H, p)
         m = idx.size
-        Kx, Kv = np.empty((m, bk.N_EXT)), np.empty((m, bk.N_EXT))
+        Kx, Kv = np.empty((m, ns.N_EXT)), np.empty((m, ns.N_EXT))
         Kx[:, 0], Kv[:, 0] = FX[idx], FV[idx]
         xs_, vs_ = np.empty(m), np.empty(m)
-        for s in range(1, bk.N_EXT):
+        for s in range(1, ns.N_EXT):
             ns.stage_inputs(s, idx, X, V, H, Kx, Kv, xs_, vs_)
             Kx[:, s], Kv[:, s] = vs_, acc(xs_, vs_)
         ns.finish_attempts(idx, S, T, X, V, FX, FV, H, rejected, Kx, Kv, p, grid, gx, gv,
                            done)
-    S[:, bk.S_ENERGY_DRIFT] = energy(model, S[:, bk.S_X], S[:, bk.S_V]) - energy(model, x0, v0)
+    S[:, kl.S_ENERGY_DRIFT] = energy(model, S[:, kl.S_X], S[:, kl.S_V]) - energy(model, x0, v0)
 
 
 def _result(S: NDArray[np.float64], grid: NDArray[np.float64], gx: NDArray[np.float64],
             gv: NDArray[np.float64], backend: str) -> BatchResult:
-    nc = S[:, bk.S_CROSS_N]
+    nc = S[:, kl.S_CROSS_N]
     with np.errstate(invalid="ignore", divide="ignore"):
-        period = np.where(nc >= 2, (S[:, bk.S_CROSS_LAST] - S[:, bk.S_CROSS_FIRST]) / (nc - 1),
+        period = np.where(nc >= 2, (S[:, kl.S_CROSS_LAST] - S[:, kl.S_CROSS_FIRST]) / (nc - 1),
                           np.nan)
     return BatchResult(
-        x_final=S[:, bk.S_X].copy(), v_final=S[:, bk.S_V].copy(), t_final=S[:, bk.S_T].copy(),
-        status=S[:, bk.S_STATUS].astype(np.int8), contact_time=S[:, bk.S_CONTACT_T].copy(),
-        contact_x=S[:, bk.S_CONTACT_X].copy(), escape_time=S[:, bk.S_ESCAPE_T].copy(),
-        x_min=S[:, bk.S_XMIN].copy(), x_max=S[:, bk.S_XMAX].copy(),
-        energy_drift=S[:, bk.S_ENERGY_DRIFT].copy(), period=period,
-        crossings=nc.astype(np.int64), steps=S[:, bk.S_STEPS].astype(np.int64),
-        rejected=S[:, bk.S_REJECTED].astype(np.int64), nfev=S[:, bk.S_NFEV].astype(np.int64),
+        x_final=S[:, kl.S_X].copy(), v_final=S[:, kl.S_V].copy(), t_final=S[:, kl.S_T].copy(),
+        status=S[:, kl.S_STATUS].astype(np.int8), contact_time=S[:, kl.S_CONTACT_T].copy(),
+        contact_x=S[:, kl.S_CONTACT_X].copy(), escape_time=S[:, kl.S_ESCAPE_T].copy(),
+        x_min=S[:, kl.S_XMIN].copy(), x_max=S[:, kl.S_XMAX].copy(),
+        energy_drift=S[:, kl.S_ENERGY_DRIFT].copy(), period=period,
+        crossings=nc.astype(np.int64), steps=S[:, kl.S_STEPS].astype(np.int64),
+        rejected=S[:, kl.S_REJECTED].astype(np.int64), nfev=S[:, kl.S_NFEV].astype(np.int64),
         grid_t=grid, grid_x=gx, grid_v=gv, backend=backend)

@@ -54,6 +54,7 @@ from magfin.integrate.dop853_step import (
     potential,
     stage_state,
 )
+from magfin.integrate.kernel_layout import BLOCK, chunk_bounds  # noqa: F401  (re-exported)
 from magfin.integrate.numba_blas import preload_cython_blas
 
 # the record's layout is the kernel's: its users read it here (bk.S_X, bk.P_K, ...)
@@ -105,10 +106,6 @@ from magfin.integrate.trajectory_record import (  # noqa: F401
 # before numba loads its CPU target (the first call of a kernel): scipy.linalg's cython_blas
 # without the rest of scipy.linalg (0.2 s of a cold process; see magfin.integrate.numba_blas)
 preload_cython_blas()
-
-#: Trajectories one thread advances in lock-step: the length of the attempt loop that the
-#: compiler vectorises (benchmarks/bench_sweep.py measures the choice).
-BLOCK = 128
 
 # Rows of a block's attempt input and output arrays (IN, OUT).
 IN_X, IN_V, IN_H, IN_FX, IN_FV = 0, 1, 2, 3, 4
@@ -416,23 +413,6 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
 
 
 _run_chunk_jit = jit()(_run_chunk)
-
-
-def chunk_bounds(n: int, chunks: int) -> np.ndarray:
-    """Boundaries (chunks + 1,) splitting n trajectories into ``chunks`` near-equal chunks.
-
-    Parameters
-    ----------
-    n : int
-        Trajectories.
-    chunks : int
-        Chunks, >= 1.
-
-    Returns
-    -------
-    ndarray of int, shape (chunks + 1,)
-    """
-    return (np.arange(chunks + 1) * n) // chunks
 
 
 def _kernel_parallel(x0: np.ndarray, v0: np.ndarray, p: np.ndarray, cs: np.ndarray,

@@ -1,16 +1,15 @@
 """The scalar inputs of the batch kernels of :mod:`magfin.integrate.batch`: the power-law
 constants, the parameter vector (tolerances, contact and escape bounds, step cap) and the parallel
-kernel's chunk count.
+kernel's chunk count. numba is imported only for the chunk count.
 """
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from magfin.dynamics.equilibria import EquilibriumAnalysis, analyse
-from magfin.integrate import batch_kernel as bk
+from magfin.integrate import kernel_layout as kl
 from magfin.physics.contact import Contact, contact_positions
 from magfin.physics.forcelaw import PowerLaw
 from magfin.physics.model import Model
@@ -56,7 +55,9 @@ def chunks(n: int) -> int:
     int
         Number of chunks, between 1 and ``4 * numba.get_num_threads()``.
     """
-    return max(1, min(-(-n // bk.BLOCK), 4 * numba.get_num_threads()))
+    import numba  # here: a run on the ahead-of-time compiled serial kernel needs no numba
+
+    return max(1, min(-(-n // kl.BLOCK), 4 * numba.get_num_threads()))
 
 
 def step_parameters(model: Model, t_end: float, tolerance: float, contact_distance: Contact,
@@ -98,19 +99,19 @@ def step_parameters(model: Model, t_end: float, tolerance: float, contact_distan
         indices.
     """
     an = analyse(model) if analysis is None else analysis
-    p = np.zeros(bk.N_PARAMS)
-    p[bk.P_K], p[bk.P_GAMMA], p[bk.P_ALPHA] = model.k, model.gamma, model.alpha
-    p[bk.P_DRAG] = model.drag
-    p[bk.P_LO], p[bk.P_HI] = contact_positions(model, contact_distance)
+    p = np.zeros(kl.N_PARAMS)
+    p[kl.P_K], p[kl.P_GAMMA], p[kl.P_ALPHA] = model.k, model.gamma, model.alpha
+    p[kl.P_DRAG] = model.drag
+    p[kl.P_LO], p[kl.P_HI] = contact_positions(model, contact_distance)
     sl, sr = an.saddle_left, an.saddle_right
-    p[bk.P_ESC_LO] = sl.x if detect_escape and sl is not None else -np.inf
-    p[bk.P_ESC_HI] = sr.x if detect_escape and sr is not None else np.inf
-    p[bk.P_XREF] = an.center.x if an.center is not None else 0.0
-    p[bk.P_TEND], p[bk.P_ATOL_X] = t_end, tolerance
-    p[bk.P_ATOL_V] = tolerance * np.sqrt(model.k)
-    p[bk.P_RTOL] = 0.0
-    p[bk.P_MAX_STEPS] = max_steps
+    p[kl.P_ESC_LO] = sl.x if detect_escape and sl is not None else -np.inf
+    p[kl.P_ESC_HI] = sr.x if detect_escape and sr is not None else np.inf
+    p[kl.P_XREF] = an.center.x if an.center is not None else 0.0
+    p[kl.P_TEND], p[kl.P_ATOL_X] = t_end, tolerance
+    p[kl.P_ATOL_V] = tolerance * np.sqrt(model.k)
+    p[kl.P_RTOL] = 0.0
+    p[kl.P_MAX_STEPS] = max_steps
     omega = max(np.sqrt(model.k), np.sqrt(max(an.center.det, 0.0)) if an.center else 0.0)
-    p[bk.P_MAX_STEP] = 0.5 * np.pi / omega
-    p[bk.P_ORBIT] = 1.0 if orbit else 0.0
+    p[kl.P_MAX_STEP] = 0.5 * np.pi / omega
+    p[kl.P_ORBIT] = 1.0 if orbit else 0.0
     return p

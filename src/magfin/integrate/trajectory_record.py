@@ -1,7 +1,8 @@
 """One trajectory's record in the batch kernel: the layout of its summary row and of the shared
-parameter vector, and the compiled functions that start a row and update it after each accepted
-step (extremes, energy drift, crossings of the reference position, contact, escape, the dense
-output at the user's grid times).
+parameter vector (defined, without numba, in :mod:`magfin.integrate.kernel_layout` and re-exported
+here), and the compiled functions that start a row and update it after each accepted step
+(extremes, energy drift, crossings of the reference position, contact, escape, the dense output
+at the user's grid times).
 """
 
 from __future__ import annotations
@@ -10,23 +11,46 @@ import numpy as np
 
 from magfin.core.jit import jit
 from magfin.integrate.dop853_step import dense_eval, locate
-
-# Columns of the per-trajectory summary row.
-S_T, S_X, S_V, S_STATUS = 0, 1, 2, 3
-S_CONTACT_T, S_CONTACT_X, S_ESCAPE_T = 4, 5, 6
-S_XMIN, S_XMAX, S_ENERGY_DRIFT = 7, 8, 9
-S_CROSS_FIRST, S_CROSS_LAST, S_CROSS_N = 10, 11, 12
-S_STEPS, S_REJECTED, S_NFEV, S_GRID_INDEX = 13, 14, 15, 16
-N_SUMMARY = 17
-
-STATUS_FINISHED, STATUS_CONTACT, STATUS_FAILED = 0, 1, 2
-
-# Entries of the scalar parameter vector shared by both backends.
-P_K, P_GAMMA, P_ALPHA, P_LO, P_HI, P_ESC_LO, P_ESC_HI, P_XREF = 0, 1, 2, 3, 4, 5, 6, 7
-P_TEND, P_ATOL_X, P_ATOL_V, P_RTOL, P_MAX_STEPS, P_MAX_STEP = 8, 9, 10, 11, 12, 13
-P_ORBIT = 14  # 1: locate turning points and center crossings (extremes, period); 0: not
-P_DRAG = 15  # quadratic drag per unit mass (1/m), magfin.physics.model.Model.drag
-N_PARAMS = 16
+from magfin.integrate.kernel_layout import (  # noqa: F401
+    N_PARAMS,
+    N_SUMMARY,
+    P_ALPHA,
+    P_ATOL_V,
+    P_ATOL_X,
+    P_DRAG,
+    P_ESC_HI,
+    P_ESC_LO,
+    P_GAMMA,
+    P_HI,
+    P_K,
+    P_LO,
+    P_MAX_STEP,
+    P_MAX_STEPS,
+    P_ORBIT,
+    P_RTOL,
+    P_TEND,
+    P_XREF,
+    S_CONTACT_T,
+    S_CONTACT_X,
+    S_CROSS_FIRST,
+    S_CROSS_LAST,
+    S_CROSS_N,
+    S_ENERGY_DRIFT,
+    S_ESCAPE_T,
+    S_GRID_INDEX,
+    S_NFEV,
+    S_REJECTED,
+    S_STATUS,
+    S_STEPS,
+    S_T,
+    S_V,
+    S_X,
+    S_XMAX,
+    S_XMIN,
+    STATUS_CONTACT,
+    STATUS_FAILED,
+    STATUS_FINISHED,
+)
 
 
 @jit(inline="always")

@@ -1,8 +1,12 @@
 """Fill numba's cache with every compiled kernel magfin runs, at install (``make``'s set-up
-step runs ``python -m magfin.integrate.warm``): no later run pays the JIT compile.
+step runs ``python -m magfin.integrate.warm``): no later run pays the JIT compile. Run as a
+script, it also compiles the serial batch kernel ahead of time (:func:`build_aot`), so that a
+small sweep does not import numba at all.
 
 numba caches a kernel next to its source file and keys it by that file's modification time, so
 the cache stays valid until magfin's files change (a new checkout or an edit recompiles once).
+The ahead-of-time module is keyed by a hash of its sources (:func:`magfin.integrate.aot.stamp`):
+after an edit, runs use the JIT kernel until this script builds it again.
 """
 
 from __future__ import annotations
@@ -23,22 +27,47 @@ def warm() -> dict[str, float]:
     dict of str to float
         CPU-seconds (s) per kernel.
     """
-    from magfin.integrate import closed_loop
+    from magfin.integrate import aot, closed_loop
     from magfin.integrate.batch import integrate_batch
+    from magfin.integrate.kernel_layout import BLOCK
 
     out = {"closed loop": closed_loop.warm()}
     model = Model(k=200.0, c=(1e-9, 1e-9), positions=(-0.01, 0.01), gamma=1.0, drag=1.0)
     start = time.process_time()
-    x0 = np.linspace(-1e-3, 1e-3, 3)
-    for parallel in (False, True):
-        for grid in (None, np.linspace(0.0, 0.05, 3)):
-            for orbit in (False, True):
-                integrate_batch(model, x0, t_end=0.05, parallel=parallel, t_grid=grid,
-                                orbit=orbit)
+    # more than one block: integrate_batch runs one block's work on the serial kernel
+    x0 = np.linspace(-1e-3, 1e-3, BLOCK + 1)
+    with aot.jit_only():  # the JIT's serial kernel too (threads, or no compiled module)
+        for parallel in (False, True):
+            for grid in (None, np.linspace(0.0, 0.05, 3)):
+                for orbit in (False, True):
+                    integrate_batch(model, x0, t_end=0.05, parallel=parallel, t_grid=grid,
+                                    orbit=orbit)
     out["batch"] = time.process_time() - start
     return out
+
+
+def build_aot() -> str:
+    """Compile the serial batch kernel ahead of time (:func:`magfin.integrate.aot.build`), or
+    say why not: without numba's ``pycc`` or a C compiler, runs use the JIT kernel.
+
+    Returns
+    -------
+    str
+        One line for the install's log: the module built and its cost (s), or the reason.
+    """
+    from magfin.integrate import aot
+
+    start = time.perf_counter()
+    try:
+        path = aot.build()
+    except Exception as exc:  # no pycc, no compiler, a read-only folder: the JIT serves
+        return (f"batch kernel ahead of time: not built ({type(exc).__name__}: {exc}); runs "
+                "use the JIT kernel")
+    return (f"batch kernel ahead of time: {path.name} built in "
+            f"{time.perf_counter() - start:.1f} s")
 
 
 if __name__ == "__main__":
     for name, seconds in warm().items():
         print(f"numba kernel {name}: {seconds:.1f} CPU-s (compiled or loaded from the cache)")
+    print(build_aot())

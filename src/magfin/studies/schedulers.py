@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Executor, as_completed
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
@@ -100,6 +99,8 @@ def _workers(client: Any) -> int:
     """Tasks that run at once on ``client`` (1 here)."""
     if client is None:
         return 1
+    from concurrent.futures import Executor  # here: a sweep in this process needs no executor
+
     if isinstance(client, Executor):
         return int(getattr(client, "_max_workers", os.cpu_count() or 1))
     info = client.scheduler_info().get("workers", {})
@@ -138,6 +139,8 @@ def map_tasks(fn: Callable[..., Any], args: list[tuple[Any, ...]], kwargs: dict[
             out.append(fn(*a, **kwargs))
             counter.tick()
         return out
+    from concurrent.futures import Executor, as_completed
+
     if isinstance(client, Executor):
         futures = [client.submit(fn, *a, **kwargs) for a in args]
         for _ in as_completed(futures):

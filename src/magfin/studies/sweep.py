@@ -17,7 +17,9 @@ the numbers depend neither on the chunking nor on the scheduler.
 
 :func:`sweep` returns an xarray Dataset; :func:`sweep_table` the same results as numpy arrays
 (:class:`~magfin.studies.sweep_table.SweepTable`), for callers that only summarise or plot them:
-xarray (and the dask it probes) is then never imported, nor numba without trajectories.
+xarray (and the dask it probes) is then never imported, nor numba without trajectories, nor
+with trajectories whose tasks each fit one lock-step block when the install compiled the serial
+kernel ahead of time (:mod:`magfin.integrate.aot`).
 
 Memory: the kernel keeps nothing per step, so a chunk needs its summaries only (~150 bytes per
 trajectory; 100,000 endpoints are ~15 MB); the optional time grid is checked against
@@ -304,9 +306,9 @@ def sweep_table(target: Design | Model | Sequence[Model],
     grid = None if t_grid is None else np.atleast_1d(np.asarray(t_grid, dtype=float))
     budget, block = 0.0, 0
     if trajectories:  # every start against every design, before any task runs
-        # the batch integrator (and numba) only when there are trajectories
+        # the batch integrator only when there are trajectories
         from magfin.integrate.batch import DEFAULT_MEMORY_BUDGET, check_starts, grid_bytes
-        from magfin.integrate.batch_kernel import BLOCK
+        from magfin.integrate.kernel_layout import BLOCK
 
         budget = DEFAULT_MEMORY_BUDGET if memory_budget is None else memory_budget
         block = BLOCK
