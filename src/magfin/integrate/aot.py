@@ -11,8 +11,8 @@ numba front end and LLVM as the JIT, into an extension module that needs only nu
 :func:`build` (run at install by ``python -m magfin.integrate.warm``) writes it to
 :data:`FOLDER` (``__pycache__`` next to this file, git-ignored, where numba keeps its cache too)
 under a name that carries :func:`stamp`: a hash of the source files it is compiled from
-(:data:`SOURCES`), numpy's version, the interpreter's tag and this CPU's model and features (the
-module is compiled for this CPU, as the JIT compiles, so that both give the same machine code's
+(:data:`SOURCES`), its signature, numpy's version, the interpreter's tag and this CPU's model and
+features (the module is compiled for this CPU, as the JIT compiles, so that both give the same
 numbers). :func:`serial_kernel` returns the module's function when a module of the current stamp
 is there, else None: after an edit of a source, on another CPU, without a C compiler at install
 or with a numba that no longer has ``pycc``, the callers use the JIT kernel, with the same
@@ -45,8 +45,8 @@ import numpy as np
 _PACKAGE = Path(__file__).resolve().parents[1]  # src/magfin
 
 #: The files the compiled module is built from (relative to the package): the kernel, every
-#: compiled function it calls and the layout it reads, and this module (the signature).
-SOURCES = ("core/jit.py", "integrate/aot.py", "integrate/batch_kernel.py",
+#: compiled function it calls and the layout it reads.
+SOURCES = ("core/jit.py", "integrate/batch_kernel.py",
            "integrate/dop853_block.py", "integrate/dop853_step.py",
            "integrate/dop853_tableau.py", "integrate/kernel_layout.py",
            "integrate/trajectory_record.py")
@@ -55,10 +55,14 @@ SOURCES = ("core/jit.py", "integrate/aot.py", "integrate/batch_kernel.py",
 FOLDER = Path(__file__).resolve().parent / "__pycache__"
 
 #: The one signature a run needs: (x0, v0, p, cs, xs, grid, S, gx, gv, bounds) as
-#: :func:`magfin.integrate.batch._run_once` passes them, every array C-contiguous (with or
-#: without a time grid and the orbit summaries alike: those are array sizes and entries of p).
+#: :mod:`magfin.integrate.batch` passes them, every array C-contiguous (with or without a time
+#: grid and the orbit summaries alike: those are array sizes and entries of p).
 SIGNATURE = ("void(f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[:, ::1], "
              "f8[:, ::1], f8[:, ::1], i8[::1])")
+
+#: The CPU the module is compiled for: this one, as the JIT compiles (the same instructions, the
+#: same numbers).
+TARGET_CPU = "host"
 
 _PREFIX = "_magfin_batch_aot_"
 _SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
@@ -92,14 +96,15 @@ def stamp() -> str:
     Returns
     -------
     str
-        sha256 of :data:`SOURCES`' bytes, numpy's version, the interpreter's cache tag and
-        :func:`_cpu`, its first 16 hex digits.
+        sha256 of :data:`SOURCES`' bytes, :data:`SIGNATURE`, :data:`TARGET_CPU`, numpy's
+        version, the interpreter's cache tag and :func:`_cpu`, its first 16 hex digits.
     """
     h = hashlib.sha256()
     for rel in SOURCES:
         h.update(rel.encode())
         h.update((_PACKAGE / rel).read_bytes())
-    for part in (np.__version__, str(sys.implementation.cache_tag), _cpu()):
+    for part in (SIGNATURE, TARGET_CPU, np.__version__, str(sys.implementation.cache_tag),
+                 _cpu()):
         h.update(part.encode())
     return h.hexdigest()[:16]
 
@@ -212,7 +217,7 @@ def build(folder: Path | None = None) -> Path:
     try:
         cc = CC(name, source_module=batch_kernel)
         cc.output_dir = str(work)
-        cc.target_cpu = "host"  # the JIT's choice: the same instructions, the same numbers
+        cc.target_cpu = TARGET_CPU
         cc.export("kernel_serial", SIGNATURE)(batch_kernel._kernel_serial)
         cc.compile()
         os.replace(work / cc.output_file, target)  # whole or not at all

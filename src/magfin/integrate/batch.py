@@ -264,7 +264,8 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
         laws are power laws).
     parallel : bool
         Let the compiled kernel use all numba threads; False for callers already running in
-        parallel (Dask tasks, process pools).
+        parallel (Dask tasks, process pools). Work of one lock-step block runs in the calling
+        thread either way.
     analysis : EquilibriumAnalysis or None
         ``magfin.dynamics.equilibria.analyse(model)`` (center and saddles), if the caller has it.
     orbit : bool
