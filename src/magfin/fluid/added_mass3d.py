@@ -32,6 +32,9 @@ there has half their kinetic energy: the plate at the wall has half the added ma
 doubled plate with the even extension of its shapes (tested with the lattice on the doubled
 plate, and against Brennen's rigid 2:1 plate for a square against a wall).
 
+The lattices (the fin's rectangles, a disk, a wall's image) are :mod:`magfin.fluid.panel_lattice`
+(re-exported here).
+
 Assumptions: inviscid, irrotational flow; a thin plate (thickness ignored); small motions (the
 plate stays in its plane); infinite fluid, no free surface; a wall only where one is given,
 and then a plane one, infinite, normal to the plate.
@@ -42,7 +45,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -50,144 +53,25 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from magfin.core.errors import MagfinError, check_finite
+from magfin.fluid.panel_lattice import (
+    MAX_PANELS,
+    PanelLattice,
+    checked_count,
+    disk_lattice,
+    mirror_index,
+    rectangle_lattice,
+    wall_image,
+)
+
+__all__ = ["MAX_PANELS", "ExtrapolatedAddedMass", "PanelLattice", "added_mass_matrix",
+           "disk_lattice", "extrapolated_added_mass", "influence_matrix", "rectangle_lattice",
+           "rigid_plate_factor", "wall_image"]
 
 FloatArray = NDArray[np.floating[Any]]
 
-#: Rows of the influence matrix computed at once (bounds the temporaries to ~50 MB).
-_CHUNK = 192
-#: Largest number of panels accepted (the dense solve grows with its cube).
-MAX_PANELS = 8000
-
-
-@dataclass(frozen=True)
-class PanelLattice:
-    """Planar quadrilateral panels in z = 0, each a vortex ring (SI).
-
-    Parameters
-    ----------
-    corners : ndarray, m
-        (n, 4, 2) corner coordinates (m), counterclockwise seen from +z.
-    """
-
-    corners: FloatArray
-
-    def __post_init__(self) -> None:
-        c = np.asarray(self.corners, dtype=float)
-        if c.ndim != 3 or c.shape[1:] != (4, 2) or not np.all(np.isfinite(c)):
-            raise MagfinError("corners", c.shape, "an (n, 4, 2) array of finite corners (m)")
-        if len(c) > MAX_PANELS:
-            raise MagfinError("panels", len(c), f"at most {MAX_PANELS} panels")
-        object.__setattr__(self, "corners", c)
-        if np.any(self.areas <= 0):
-            raise MagfinError("corners", "clockwise or degenerate panel",
-                              "counterclockwise quadrilaterals of positive area")
-
-    @property
-    def areas(self) -> FloatArray:
-        """Panel areas S (m^2), shape (n,) (shoelace formula)."""
-        x, y = self.corners[..., 0], self.corners[..., 1]
-        return np.asarray(0.5 * np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y,
-                                       axis=1))
-
-    @property
-    def centres(self) -> FloatArray:
-        """Collocation points (m), shape (n, 2): the mean of each panel's corners."""
-        return np.asarray(self.corners.mean(axis=1))
-
-    def __len__(self) -> int:
-        return len(self.corners)
-
-
-def _cosine_edges(n: int, a: float, b: float) -> FloatArray:
-    t = np.linspace(0.0, math.pi, n + 1)
-    return np.asarray(a + (b - a) * (1 - np.cos(t)) / 2)
-
-
-def rectangle_lattice(patches: Sequence[tuple[float, float, float]], *, along: int,
-                      across: int) -> PanelLattice:
-    """Rectangular patches end to end along x, each centred on y = 0, with cosine spacing.
-
-    Parameters
-    ----------
-    patches : sequence of (float, float, float)
-        ``(x_start, x_end, width)`` of each patch (m), x_end > x_start, width > 0; the fin's span
-        and its thrust section are two patches (they may differ in width).
-    along : int
-        Panels along the whole length, >= 2; shared between the patches by length (>= 2 each).
-        Cosine spacing clusters them at each patch's ends.
-    across : int
-        Panels across each patch, even and >= 2 (cosine spacing, symmetric about y = 0).
-
-    Returns
-    -------
-    PanelLattice
-    """
-    if not patches:
-        raise MagfinError("patches", patches, "at least one (x_start, x_end, width) patch")
-    na = _count("along", along, 2)
-    nc = _count("across", across, 2)
-    if nc % 2:
-        raise MagfinError("across", across, "an even number of panels (symmetric about y = 0)")
-    total = sum(float(p[1]) - float(p[0]) for p in patches)
-    quads = []
-    for x0, x1, width in patches:
-        x0 = check_finite("patch.x_start", x0, unit="m")
-        x1 = check_finite("patch.x_end", x1, unit="m")
-        width = check_finite("patch.width", width, positive=True, unit="m")
-        if not x1 > x0:
-            raise MagfinError("patch.x_end", x1, f"an end beyond its start {x0} m")
-        nx = max(2, round(na * (x1 - x0) / total))
-        xe, ye = _cosine_edges(nx, x0, x1), _cosine_edges(nc, -width / 2, width / 2)
-        xa, ya = np.meshgrid(xe[:-1], ye[:-1], indexing="ij")
-        xb, yb = np.meshgrid(xe[1:], ye[1:], indexing="ij")
-        q = np.stack([np.stack([xa, ya], -1), np.stack([xb, ya], -1), np.stack([xb, yb], -1),
-                      np.stack([xa, yb], -1)], axis=2)
-        quads.append(q.reshape(-1, 4, 2))
-    return PanelLattice(np.concatenate(quads))
-
-
-def disk_lattice(radius: float, *, rings: int, sectors: int) -> PanelLattice:
-    """A disk of ``radius`` (m) in polar panels: ``rings`` (cosine-spaced towards the rim) by
-    ``sectors`` (even, >= 4); the centre is a fan of triangles (quads with a repeated corner).
-
-    Parameters
-    ----------
-    radius : float, m
-        Disk radius, > 0.
-    rings : int
-        Panels along the radius, >= 1.
-    sectors : int
-        Panels around, even and >= 4.
-
-    Returns
-    -------
-    PanelLattice
-    """
-    a = check_finite("radius", radius, positive=True, unit="m")
-    nr, ns = _count("rings", rings, 1), _count("sectors", sectors, 4)
-    if ns % 2:
-        raise MagfinError("sectors", sectors, "an even number (symmetric about y = 0)")
-    r = a * np.sin(np.linspace(0.0, math.pi / 2, nr + 1))
-    t = np.linspace(0.0, 2 * math.pi, ns + 1) + math.pi / ns
-    ri, ro = np.meshgrid(r[:-1], r[1:], indexing="ij")
-    ri, ro = np.diag(ri)[:, None], np.diag(ro)[:, None]
-    ta, tb = t[None, :-1], t[None, 1:]
-
-    def pt(rr: FloatArray, tt: FloatArray) -> FloatArray:
-        return np.stack(np.broadcast_arrays(rr * np.cos(tt), rr * np.sin(tt)), -1)
-
-    q = np.stack([pt(ri, ta), pt(ro, ta), pt(ro, tb), pt(ri, tb)], axis=2)
-    return PanelLattice(q.reshape(-1, 4, 2))
-
-
-def _count(name: str, value: Any, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise MagfinError(name, value, f"an integer >= {low}")
-    if value > MAX_PANELS:
-        raise MagfinError(name, value, f"at most {MAX_PANELS} panels")
-    return int(value)
-
-
+#: Rows of the influence matrix computed at once (bounds the temporaries; 32-64 rows kept the
+#: grid path in cache on the fin's lattices, 192 was 30 % slower).
+_CHUNK = 64
 def _segment_w(px: FloatArray, py: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Normal velocity at in-plane points of unit-circulation straight segments a -> b.
 
@@ -205,9 +89,42 @@ def _segment_w(px: FloatArray, py: FloatArray, a: FloatArray, b: FloatArray) -> 
     return np.asarray(np.where(small, 0.0, num / np.where(small, 1.0, cz)) / (4 * math.pi))
 
 
+def _grid_w(px: FloatArray, py: FloatArray, xe: FloatArray, ye: FloatArray, factor: float,
+            out: FloatArray) -> None:
+    """:func:`_segment_w` summed over the rings of the grid ``xe`` x ``ye`` (sense +1) times
+    ``factor``, at the points (px, py) (m, columns (k, 1)), written to ``out`` (k, nx, ny).
+
+    On a grid every side is parallel to an axis, where Katz & Plotkin's eq. 10.115 reduces to
+    ``(u_x(a) - u_x(b)) / (4 pi (p_y - y))`` for the side a -> b along x at height y, and
+    ``-(u_y(a) - u_y(b)) / (4 pi (p_x - x))`` along y, u the unit vector from a vertex to the
+    point; each vertex's u and each side are then evaluated once for the rings that share them.
+    On a side's own line (within 1e-12 of the patch's size, the rounding of its edges) the
+    limit is 0, and a point on a vertex gives 0 there (as there).
+    """
+    dx, dy = px - xe, py - ye  # (k, nx + 1), (k, ny + 1)
+    r = np.sqrt(np.square(dx)[:, :, None] + np.square(dy)[:, None, :])
+    inv = np.divide(1.0, r, out=np.zeros_like(r), where=r > 0)
+    tol = 1e-12 * max(np.ptp(xe), np.ptp(ye))
+    idx = np.divide(factor / (4 * math.pi), dx, out=np.zeros_like(dx), where=np.abs(dx) > tol)
+    idy = np.divide(factor / (4 * math.pi), dy, out=np.zeros_like(dy), where=np.abs(dy) > tol)
+    u = np.multiply(dx[:, :, None], inv, out=r)  # u_x at each vertex
+    along_x = u[:, :-1, :] - u[:, 1:, :]  # side (i, j) -> (i + 1, j)
+    along_x *= idy[:, None, :]
+    np.subtract(along_x[:, :, :-1], along_x[:, :, 1:], out=out)
+    u = np.multiply(dy[:, None, :], inv, out=u)  # u_y at each vertex
+    along_y = u[:, :, 1:] - u[:, :, :-1]  # side (i, j) -> (i, j + 1)
+    along_y *= idx[:, :, None]
+    out += along_y[:, 1:, :]
+    out -= along_y[:, :-1, :]
+
+
 def influence_matrix(lattice: PanelLattice, points: ArrayLike) -> FloatArray:
     """Normal velocity (m/s) at in-plane ``points`` (m, shape (m, 2)) of unit ring strengths:
     shape (m, n). Positive circulation (counterclockwise) induces +z inside its ring.
+
+    Each ring is its four straight sides (:func:`_segment_w`); on a lattice of tensor-product
+    patches (``lattice.grids``) by :func:`_grid_w`, the same expression with each shared vertex
+    and side evaluated once (the result agrees to rounding: tested).
 
     Parameters
     ----------
@@ -226,48 +143,22 @@ def influence_matrix(lattice: PanelLattice, points: ArrayLike) -> FloatArray:
     out = np.empty((len(p), len(c)))
     for i in range(0, len(p), _CHUNK):
         px, py = p[i:i + _CHUNK, 0:1], p[i:i + _CHUNK, 1:2]
-        out[i:i + _CHUNK] = sum(_segment_w(px, py, c[:, k], c[:, (k + 1) % 4])
-                                for k in range(4))
+        if lattice.grids is None:
+            out[i:i + _CHUNK] = sum(_segment_w(px, py, c[:, k], c[:, (k + 1) % 4])
+                                    for k in range(4))
+            continue
+        j = 0
+        for xe, ye, sense in lattice.grids:
+            nx, ny = len(xe) - 1, len(ye) - 1
+            block = out[i:i + _CHUNK, j:j + nx * ny].reshape(len(px), nx, ny)  # a view
+            _grid_w(px, py, xe, ye, float(sense), block)
+            j += nx * ny
     return out
-
-
-def wall_image(lattice: PanelLattice, wall_x: float) -> PanelLattice:
-    """The lattice mirrored in the wall ``x = wall_x`` (m), each image ring counterclockwise (its
-    corners reversed) so that the same strength is the image doublet of the same sign.
-
-    Parameters
-    ----------
-    lattice : PanelLattice
-        The plate's panels.
-    wall_x : float, m
-        Position of the wall plane x = wall_x.
-
-    Returns
-    -------
-    PanelLattice
-        The image panels, mirrored in the wall.
-    """
-    xw = check_finite("wall_x", wall_x, unit="m")
-    c = lattice.corners[:, ::-1].copy()
-    c[..., 0] = 2 * xw - c[..., 0]
-    return PanelLattice(c)
 
 
 def _influence(lattice: PanelLattice, points: ArrayLike, wall_x: float | None) -> FloatArray:
     a = influence_matrix(lattice, points)
     return a if wall_x is None else a + influence_matrix(wall_image(lattice, wall_x), points)
-
-
-def _mirror_index(lattice: PanelLattice) -> NDArray[np.intp] | None:
-    """Index of each panel's mirror image in y = 0, or None if the lattice is not symmetric."""
-    cen = lattice.centres
-    scale = float(np.max(np.abs(lattice.corners)))
-    key = np.round(cen / (1e-9 * scale)).astype(np.int64)
-    lookup = {(int(x), int(y)): j for j, (x, y) in enumerate(key)}
-    mirror = [lookup.get((int(x), -int(y))) for x, y in key]
-    if any(m is None for m in mirror) or np.any(key[:, 1] == 0):
-        return None
-    return np.asarray(mirror, dtype=np.intp)
 
 
 _FACTORED: OrderedDict[tuple[bytes, float | None, bool], tuple[FloatArray, NDArray[np.intc]]] = (
@@ -291,7 +182,7 @@ def _factored(lattice: PanelLattice, wall_x: float | None, folded: bool
             _FACTORED.move_to_end(key)
             return hit
     if folded:
-        mirror = _mirror_index(lattice)
+        mirror = mirror_index(lattice)
         assert mirror is not None
         half = np.flatnonzero(lattice.centres[:, 1] > 0)
         a = _influence(lattice, lattice.centres[half], wall_x)
@@ -346,7 +237,7 @@ def added_mass_matrix(lattice: PanelLattice, shapes: ArrayLike, density: float, 
         xs = lattice.corners[..., 0]
         if not (np.all(xs >= wall_x) or np.all(xs <= wall_x)):
             raise MagfinError("wall_x", wall_x, "a wall the plate lies on one side of (m)")
-    mirror = _mirror_index(lattice)
+    mirror = mirror_index(lattice)
     if mirror is not None and np.allclose(w, w[mirror], rtol=1e-12, atol=0.0):
         half = np.flatnonzero(lattice.centres[:, 1] > 0)
         g = scipy.linalg.lu_solve(_factored(lattice, wall_x, True), w[half])
@@ -409,7 +300,7 @@ def extrapolated_added_mass(build: Callable[[int], tuple[PanelLattice, FloatArra
     ExtrapolatedAddedMass
         The coarse, fine and extrapolated matrices (kg) and the error estimate.
     """
-    n = _count("resolution", resolution, 2)
+    n = checked_count("resolution", resolution, 2)
 
     def at(r: int) -> tuple[FloatArray, int]:
         lat, w = build(r)

@@ -55,6 +55,7 @@ KC_MIN = 1.0
 #: has kinks where KC crosses KC_MIN and the steady crossover, and |phi|^(8/3) at the supports:
 #: 8 x 256 resolves them to ~1e-9 relative, checked against scipy's adaptive quad in the tests).
 _NODES, _PANELS = 8, 256
+_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(_NODES)
 
 
 def plate_drag_coefficient(kc: ArrayLike, *, steady: float) -> FloatArray:
@@ -131,7 +132,7 @@ def strip_quadrature(a: float, b: float) -> tuple[FloatArray, FloatArray]:
     (ndarray, ndarray), shape (_NODES * _PANELS,) each
         Nodes (m) and weights (m).
     """
-    x, w = np.polynomial.legendre.leggauss(_NODES)
+    x, w = _GAUSS_X, _GAUSS_W
     edges = np.linspace(a, b, _PANELS + 1)
     half = 0.5 * np.diff(edges)
     mid = 0.5 * (edges[1:] + edges[:-1])

@@ -30,8 +30,9 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from magfin.core.errors import MagfinError, check_finite
-from magfin.fluid.added_mass3d import PanelLattice, extrapolated_added_mass, rectangle_lattice
+from magfin.fluid.added_mass3d import extrapolated_added_mass
 from magfin.fluid.hydrodynamics import Fluid, ThrustSection, fluid_terms, magnet_mass
+from magfin.fluid.panel_lattice import PanelLattice, rectangle_lattice
 from magfin.parts.beam import Beam
 from magfin.parts.magnets import CylinderMagnet
 from magfin.structure.beamshape import deflection_shape

@@ -233,8 +233,12 @@ class ModalFin:
         """
         n = self.n_modes
         minv = np.linalg.inv(self.mass)
-        ak = minv @ self.stiffness
-        ac = minv @ self.damping if damping else np.zeros_like(ak)
+        # the linear part as one first-order matrix: d(q, q')/dt = lin (q, q') + forces
+        lin = np.zeros((2 * n, 2 * n))
+        lin[:n, n:] = np.eye(n)
+        lin[n:, :n] = -(minv @ self.stiffness)
+        if damping:
+            lin[n:, n:] = -(minv @ self.damping)
         mb = minv @ self.magnet_row
         b = self.magnet_row
         accel = scalar_acceleration(self.model)
@@ -244,20 +248,19 @@ class ModalFin:
         use_drag = drag and bool(np.any(cd > 0))
 
         def rhs(t: float, y: FloatArray) -> FloatArray:
-            q, qd = y[:n], y[n:]
-            a = -(ak @ q) - ac @ qd
+            out = lin @ y
             f = 0.0
             if magnets:
-                x = float(b @ q)
+                x = float(b @ y[:n])
                 f = fm * (accel(x, 0.0) + k * x)
             if force is not None:
                 f += float(force(t))
             if f:
-                a = a + mb * f
+                out[n:] += mb * f
             if use_drag:
-                v = rows @ qd
-                a = a - mr @ (cd * np.abs(v) * v)
-            return np.concatenate([qd, a])
+                v = rows @ y[n:]
+                out[n:] -= mr @ (cd * np.abs(v) * v)
+            return out
         return rhs
 
     def start(self, x0: float, shape: str = "static") -> FloatArray:

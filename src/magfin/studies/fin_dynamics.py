@@ -33,6 +33,11 @@ from magfin.studies.propulsion import design_with_mass
 CYCLES = 6
 #: Output samples per period (the amplitudes are the samples' extremes: 1 - cos(pi/200) ~ 1e-4).
 SAMPLES_PER_CYCLE = 200
+#: DOP853's relative tolerance of the time-domain runs. Against 1e-12, 1e-8 moves the frequency
+#: by < 1e-11 and the magnet's amplitude by < 2e-10 (relative) on the paper's fin and PET's in
+#: water (3 modes, 4 periods), far below the sampling's 1e-4 of the amplitudes, with ~40 % fewer
+#: steps than 1e-10.
+TIME_RTOL = 1e-8
 
 
 def _densities(design: Design, fin_density: float | None, magnet_density: float | None
@@ -204,7 +209,7 @@ def time_domain(design: Design, *, n_modes: int, amplitude: float = 2e-3, basis:
                 added_mass: str | None = None, elements: int = 40, cycles: int = CYCLES,
                 shape: str = "amplitude", fin_density: float | None = None,
                 magnet_density: float | None = None, wall: bool = False,
-                modal: ModalFin | None = None) -> TimeDomainFin:
+                modal: ModalFin | None = None, rtol: float = TIME_RTOL) -> TimeDomainFin:
     """Frequency and trailing-edge amplitude at A from the n-mode time integration.
 
     Parameters
@@ -233,6 +238,8 @@ def time_domain(design: Design, *, n_modes: int, amplitude: float = 2e-3, basis:
         "static" (the beam's static shape, which also excites the higher symmetric modes).
     modal : ModalFin or None
         A :func:`design_modal_fin` of this design to reuse.
+    rtol : float, -
+        DOP853's relative tolerance (-), in (0, 1e-3] (:data:`TIME_RTOL` by default).
 
     Returns
     -------
@@ -242,6 +249,9 @@ def time_domain(design: Design, *, n_modes: int, amplitude: float = 2e-3, basis:
     a = check_finite("amplitude", amplitude, positive=True, unit="m")
     if isinstance(cycles, bool) or not isinstance(cycles, int) or not 2 <= cycles <= 200:
         raise MagfinError("cycles", cycles, "an integer from 2 to 200")
+    tol = check_finite("rtol", rtol, positive=True, unit="-")
+    if tol > 1e-3:
+        raise MagfinError("rtol", rtol, "a relative tolerance in (0, 1e-3]")
     mf = modal if modal is not None else design_modal_fin(
         design, n_modes, basis=basis, added_mass=added_mass, elements=elements,
         fin_density=fin_density, magnet_density=magnet_density, wall=wall)
@@ -255,7 +265,7 @@ def time_domain(design: Design, *, n_modes: int, amplitude: float = 2e-3, basis:
     if not lin[0] > 0:
         raise MagfinError("design", float(lin[0]), "a fin stable about its center")
     run = mf.simulate(mf.center + a, cycles / float(lin[0]), shape=shape, drag=False,
-                      damping=False, samples=cycles * SAMPLES_PER_CYCLE)
+                      damping=False, samples=cycles * SAMPLES_PER_CYCLE, rtol=tol)
     f = run.frequency_hz()
     amp, te = run.amplitudes()
     from magfin.structure.beamshape import deflection_shape
