@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from magfin.core.errors import MagfinError, check_finite
 from magfin.design import Design
-from magfin.dynamics.equilibria import analyse
+from magfin.dynamics.equilibria import EquilibriumAnalysis, analyse
 from magfin.fluid.hydrodynamics import Fluid
 from magfin.physics.force_parts import describing_stiffness
 from magfin.structure.flexible_fin import FlexibleFin, reduce_fin
@@ -19,7 +19,8 @@ from magfin.structure.flexible_fin import FlexibleFin, reduce_fin
 #: integrand: the force is analytic inside the bounded range).
 
 
-def magnet_describing_stiffness(design: Design, amplitude: float) -> float:
+def magnet_describing_stiffness(design: Design, amplitude: float, *,
+                                analysis: EquilibriumAnalysis | None = None) -> float:
     """The magnets' first-harmonic stiffness (N/m) at the center for ``x = x_c + A cos th``.
 
     ``k_m(A) = -(m/(pi A)) ∫_0^{2 pi} f(x_c + A cos th) cos th dth`` with ``f`` the model's
@@ -33,13 +34,15 @@ def magnet_describing_stiffness(design: Design, amplitude: float) -> float:
         The design (with a center).
     amplitude : float, m
         A, >= 0.
+    analysis : EquilibriumAnalysis or None
+        ``analyse`` of ``design.model().replace(gamma=0.0)`` to reuse (computed if None).
 
     Returns
     -------
     float, N/m
     """
     model = design.model().replace(gamma=0.0)
-    an = analyse(model)
+    an = analyse(model) if analysis is None else analysis
     if an.center is None:
         raise MagfinError("design", model.to_dict(), "a design whose fin has a center (Det > 0)")
     xc, m = an.center.x, design.mass
@@ -87,7 +90,11 @@ def flexible_fin(design: Design, *, n_modes: int = 2, amplitude: float = 2e-3,
     method = added_mass if added_mass is not None else (
         "strip" if fluid is not None and fluid.added_mass_model == "strip" else "panel")
     a = check_finite("amplitude", amplitude, positive=True, unit="m")
+    an = analyse(design.model().replace(gamma=0.0))  # one analysis for k_m(0) and k_m(A)
+
+    def k_m(x: float) -> float:
+        return magnet_describing_stiffness(design, x, analysis=an)
+
     return reduce_fin(design.fin, design.fin_magnet, fin_density=rho_f, magnet_density=rho_m,
-                      fluid=fluid, thrust_section=design.thrust_section,
-                      magnet_stiffness=lambda x: magnet_describing_stiffness(design, x),
+                      fluid=fluid, thrust_section=design.thrust_section, magnet_stiffness=k_m,
                       amplitude=a, n_modes=n_modes, added_mass=method, elements=elements)
