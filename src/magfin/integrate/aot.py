@@ -54,10 +54,10 @@ SOURCES = ("core/jit.py", "integrate/batch_kernel.py",
 #: Where :func:`build` writes the module and :func:`serial_kernel` looks for it.
 FOLDER = Path(__file__).resolve().parent / "__pycache__"
 
-#: The one signature a run needs: (x0, v0, p, cs, xs, grid, S, gx, gv, bounds) as
+#: The one signature a run needs: (x0, v0, te, p, cs, xs, grid, S, gx, gv, bounds) as
 #: :mod:`magfin.integrate.batch` passes them, every array C-contiguous (with or without a time
 #: grid and the orbit summaries alike: those are array sizes and entries of p).
-SIGNATURE = ("void(f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[:, ::1], "
+SIGNATURE = ("void(f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[::1], f8[:, ::1], "
              "f8[:, ::1], f8[:, ::1], i8[::1])")
 
 #: The CPU the module is compiled for: this one, as the JIT compiles (the same instructions, the

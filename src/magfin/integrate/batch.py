@@ -43,6 +43,7 @@ from magfin.dynamics.simulate import DEFAULT_CONTACT
 from magfin.integrate import aot
 from magfin.integrate import kernel_layout as kl
 from magfin.integrate.kernel_inputs import chunks, power_law_constants, step_parameters
+from magfin.integrate.periodic_runs import periodic_summaries
 from magfin.physics.contact import Contact, contact_positions
 from magfin.physics.energetics import energy
 from magfin.physics.model import MODEL_TERMS, Model, acceleration
@@ -221,7 +222,7 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
                     memory_budget: float = DEFAULT_MEMORY_BUDGET, max_steps: int = 1_000_000,
                     backend: str = "auto", parallel: bool = True,
                     analysis: EquilibriumAnalysis | None = None,
-                    orbit: bool = True) -> BatchResult:
+                    orbit: bool = True, periodic: bool = True) -> BatchResult:
     """Integrate the unforced model from many initial conditions, each with adaptive DOP853.
 
     Parameters
@@ -275,6 +276,13 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
         the time, when only the final states, contacts and escapes are wanted
         (``benchmarks/bench_sweep.py``).
 
+    periodic : bool
+        For a conservative model (gamma = 0, drag = 0) on the compiled backend without a time
+        grid: integrate each bounded orbit over about two periods and take ``x_final`` and
+        ``v_final`` from its periodicity (:mod:`magfin.integrate.periodic_runs`), the same
+        answers within the same error estimate at a fraction of the steps over a long run.
+        False, or with ``step_tolerance``: integrate every step to ``t_end``.
+
     Returns
     -------
     BatchResult
@@ -307,11 +315,14 @@ def integrate_batch(model: Model, x0: ArrayLike, v0: ArrayLike = 0.0, t_end: flo
     use = "numba" if backend == "auto" and constants is not None else backend
     use = "numpy" if use == "auto" else use
     an = analyse(model) if analysis is None else analysis
+    cyclic = (periodic and step_tolerance is None and use == "numba" and grid.size == 0
+              and model.gamma == 0.0 and model.drag == 0.0)
 
     def run(idx: NDArray[np.intp] | slice, tau: float) -> BatchResult:
         p = step_parameters(model, t_end, tau, contact_distance, detect_escape, max_steps, an,
                             orbit)
-        return _run_once(model, xa[idx], va[idx], p, grid, use, constants, parallel, orbit)
+        return _run_once(model, xa[idx], va[idx], p, grid, use, constants, parallel, orbit,
+                         cyclic)
 
     if step_tolerance is not None:
         return run(slice(None), step_tolerance)
@@ -385,33 +396,55 @@ def _refine(run: Any, n: int, tolerance: float, max_refinements: int, omega: flo
 def _run_once(model: Model, xa: NDArray[np.float64], va: NDArray[np.float64],
               p: NDArray[np.float64], grid: NDArray[np.float64], use: str,
               constants: tuple[NDArray[np.float64], NDArray[np.float64], float] | None,
-              parallel: bool, orbit: bool) -> BatchResult:
-    """One run of every start at the step parameters ``p`` (batch_kernel.P_*)."""
+              parallel: bool, orbit: bool, periodic: bool) -> BatchResult:
+    """One run of every start at the step parameters ``p`` (batch_kernel.P_*); ``periodic``:
+    through :func:`magfin.integrate.periodic_runs.periodic_summaries`."""
     n = xa.size
-    S = np.empty((n, kl.N_SUMMARY))
     gx = np.empty((n, grid.size))
     gv = np.empty((n, grid.size))
-    if use == "numba":
-        assert constants is not None
-        cs, xs, _ = constants
-        if parallel and n > kl.BLOCK:
-            from magfin.integrate import batch_kernel as bk
 
-            bk.kernel_parallel(xa, va, p, cs, xs, grid, S, gx, gv, kl.chunk_bounds(n, chunks(n)))
-        else:  # one chunk (or asked serial): the compiled module, if built, spares numba's import
-            args = (xa, va, p, cs, xs, grid, S, gx, gv, kl.chunk_bounds(n, 1))
-            kernel = aot.serial_kernel()
-            if kernel is not None:
-                aot.call_serial(kernel, *args)
-            else:
-                from magfin.integrate import batch_kernel as bk
+    def kernel(x: NDArray[np.float64], v: NDArray[np.float64], te: NDArray[np.float64],
+               q: NDArray[np.float64]) -> NDArray[np.float64]:
+        S = np.empty((x.size, kl.N_SUMMARY))
+        _kernel(x, v, te, q, grid, S, gx, gv, constants, parallel)
+        return S
 
-                bk.kernel_serial(*args)
-    else:
+    if use != "numba":
+        S = np.empty((n, kl.N_SUMMARY))
         _run_numpy(model, xa, va, p, grid, S, gx, gv)
+    elif periodic:
+        S = periodic_summaries(kernel, xa, va, float(p[kl.P_TEND]), p)
+    else:
+        S = kernel(xa, va, np.full(n, p[kl.P_TEND]), p)
     if not orbit:
         S[:, [kl.S_XMIN, kl.S_XMAX]] = np.nan
     return _result(S, grid, gx, gv, use)
+
+
+def _kernel(xa: NDArray[np.float64], va: NDArray[np.float64], te: NDArray[np.float64],
+            p: NDArray[np.float64], grid: NDArray[np.float64], S: NDArray[np.float64],
+            gx: NDArray[np.float64], gv: NDArray[np.float64],
+            constants: tuple[NDArray[np.float64], NDArray[np.float64], float] | None,
+            parallel: bool) -> None:
+    """The compiled kernel over every start: all numba threads, or one chunk on the module
+    compiled ahead of time (:mod:`magfin.integrate.aot`) when it is built."""
+    assert constants is not None
+    cs, xs, _ = constants
+    n = xa.size
+    if parallel and n > kl.BLOCK:
+        from magfin.integrate import batch_kernel as bk
+
+        bk.kernel_parallel(xa, va, te, p, cs, xs, grid, S, gx, gv, kl.chunk_bounds(n, chunks(n)))
+        return
+    # one chunk (or asked serial): the compiled module, if built, spares numba's import
+    args = (xa, va, te, p, cs, xs, grid, S, gx, gv, kl.chunk_bounds(n, 1))
+    compiled = aot.serial_kernel()
+    if compiled is not None:
+        aot.call_serial(compiled, *args)
+    else:
+        from magfin.integrate import batch_kernel as bk
+
+        bk.kernel_serial(*args)
 
 
 def _run_numpy(model: Model, x0: NDArray[np.float64], v0: NDArray[np.float64],

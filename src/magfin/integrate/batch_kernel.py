@@ -199,13 +199,15 @@ def dense_from_sums(x: float, v: float, xn: float, vn: float, fx: float, fv: flo
 
 
 @jit(inline="always")
-def slot_start(j: int, x: float, v: float, p: np.ndarray, cs: np.ndarray, xs: np.ndarray,
-               grid: np.ndarray, SL: np.ndarray, GX: np.ndarray, GV: np.ndarray,
-               IN: np.ndarray, T: np.ndarray, TN: np.ndarray, E0: np.ndarray,
-               MS: np.ndarray, REJ: np.ndarray) -> None:
-    """Put a run starting at (x, v) in slot ``j``: summary row, f0, scipy's first step."""
+def slot_start(j: int, x: float, v: float, t_end: float, p: np.ndarray, cs: np.ndarray,
+               xs: np.ndarray, grid: np.ndarray, SL: np.ndarray, GX: np.ndarray,
+               GV: np.ndarray, IN: np.ndarray, T: np.ndarray, TN: np.ndarray, TE: np.ndarray,
+               E0: np.ndarray, MS: np.ndarray, REJ: np.ndarray) -> None:
+    """Put a run from (x, v) at t = 0 to ``t_end`` (s) in slot ``j``: summary row, f0,
+    scipy's first step."""
     k, g, dr, a = p[P_K], p[P_GAMMA], p[P_DRAG], p[P_ALPHA]
-    t_end, atx, atv, rtol = p[P_TEND], p[P_ATOL_X], p[P_ATOL_V], p[P_RTOL]
+    atx, atv, rtol = p[P_ATOL_X], p[P_ATOL_V], p[P_RTOL]
+    TE[j] = t_end
     start_row(SL, j, x, v, grid, GX, GV)
     E0[j] = 0.5 * v * v + potential(x, k, a, cs, xs)
     fx, fv = v, accel(x, v, k, g, dr, a, cs, xs)
@@ -250,7 +252,8 @@ def locate_last_crossing(j: int, PC: np.ndarray, SL: np.ndarray, p: np.ndarray, 
     SL[j, S_NFEV] += N_EXT - N_STAGES - 1
 
 
-def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.ndarray,
+def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, te: np.ndarray,
+               p_in: np.ndarray,
                cs_in: np.ndarray, xs_in: np.ndarray, grid_in: np.ndarray, S: np.ndarray,
                gx: np.ndarray, gv: np.ndarray) -> None:
     """Trajectories ``first:last``, a block of them at a time in lock-step.
@@ -268,7 +271,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
     xs = xs_in.copy()
     grid = grid_in.copy()
     k, g, dr, a = p[P_K], p[P_GAMMA], p[P_DRAG], p[P_ALPHA]
-    t_end, atx, atv, rtol = p[P_TEND], p[P_ATOL_X], p[P_ATOL_V], p[P_RTOL]
+    atx, atv, rtol = p[P_ATOL_X], p[P_ATOL_V], p[P_RTOL]
     max_step, max_steps = p[P_MAX_STEP], p[P_MAX_STEPS]
     paper = a == 4.0 and cs.size == 2
     nb = min(BLOCK, last - first)
@@ -277,7 +280,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
     GV = np.empty((nb, grid.size))
     IN = np.empty((N_IN, nb))
     OUT = np.empty((N_OUT, nb))
-    T, TN, E0, MS = np.empty(nb), np.empty(nb), np.empty(nb), np.empty(nb)
+    T, TN, TE, E0, MS = np.empty(nb), np.empty(nb), np.empty(nb), np.empty(nb), np.empty(nb)
     REJ = np.zeros(nb, dtype=np.bool_)
     ACC = np.zeros(nb, dtype=np.bool_)
     IDX = np.empty(nb, dtype=np.int64)
@@ -293,7 +296,8 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
     FD1 = np.empty((8, 1))
     nxt = first
     for j in range(nb):
-        slot_start(j, x0[nxt], v0[nxt], p, cs, xs, grid, SL, GX, GV, IN, T, TN, E0, MS, REJ)
+        slot_start(j, x0[nxt], v0[nxt], te[nxt], p, cs, xs, grid, SL, GX, GV, IN, T, TN, TE, E0,
+                   MS, REJ)
         PEND[j] = False
         IDX[j] = nxt
         nxt += 1
@@ -334,7 +338,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                     SL[j, S_STATUS] = STATUS_FAILED
                     ended = True
                 else:
-                    TN[j] = min(t + h_next, t_end)
+                    TN[j] = min(t + h_next, TE[j])
                     IN[IN_H, j] = TN[j] - t
             else:
                 xn, vn = OUT[OUT_X, j], OUT[OUT_V, j]
@@ -363,7 +367,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                     IN[IN_FX, j] = vn
                     IN[IN_FV, j] = OUT[OUT_FV, j]
                     REJ[j] = False
-                    if tn >= t_end:
+                    if tn >= TE[j]:
                         ended = True
                     elif SL[j, S_STEPS] >= max_steps:
                         SL[j, S_STATUS] = STATUS_FAILED
@@ -371,7 +375,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                     else:
                         ms = min_step(tn)
                         MS[j] = ms
-                        TN[j] = min(tn + min(max(h_next, ms), max_step), t_end)
+                        TN[j] = min(tn + min(max(h_next, ms), max_step), TE[j])
                         IN[IN_H, j] = TN[j] - tn
             if not ended:
                 continue
@@ -386,8 +390,8 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
             gx[i, :] = GX[j, :]
             gv[i, :] = GV[j, :]
             if nxt < last:
-                slot_start(j, x0[nxt], v0[nxt], p, cs, xs, grid, SL, GX, GV, IN, T, TN, E0, MS,
-                           REJ)
+                slot_start(j, x0[nxt], v0[nxt], te[nxt], p, cs, xs, grid, SL, GX, GV, IN, T, TN,
+                           TE, E0, MS, REJ)
                 PEND[j] = False
                 IDX[j] = nxt
                 nxt += 1
@@ -401,7 +405,7 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
                     continue
                 if w != j:
                     IN[:, w] = IN[:, j]
-                    T[w], TN[w], E0[w], MS[w] = T[j], TN[j], E0[j], MS[j]
+                    T[w], TN[w], TE[w], E0[w], MS[w] = T[j], TN[j], TE[j], E0[j], MS[j]
                     REJ[w], IDX[w] = REJ[j], IDX[j]
                     PEND[w] = PEND[j]
                     PC[:, w] = PC[:, j]
@@ -415,20 +419,22 @@ def _run_chunk(first: int, last: int, x0: np.ndarray, v0: np.ndarray, p_in: np.n
 _run_chunk_jit = jit()(_run_chunk)
 
 
-def _kernel_parallel(x0: np.ndarray, v0: np.ndarray, p: np.ndarray, cs: np.ndarray,
+def _kernel_parallel(x0: np.ndarray, v0: np.ndarray, te: np.ndarray, p: np.ndarray,
+                     cs: np.ndarray,
                      xs: np.ndarray, grid: np.ndarray, S: np.ndarray, gx: np.ndarray,
                      gv: np.ndarray, bounds: np.ndarray) -> None:
     for c in numba.prange(bounds.size - 1):
         if bounds[c + 1] > bounds[c]:
-            _run_chunk_jit(bounds[c], bounds[c + 1], x0, v0, p, cs, xs, grid, S, gx, gv)
+            _run_chunk_jit(bounds[c], bounds[c + 1], x0, v0, te, p, cs, xs, grid, S, gx, gv)
 
 
-def _kernel_serial(x0: np.ndarray, v0: np.ndarray, p: np.ndarray, cs: np.ndarray,
+def _kernel_serial(x0: np.ndarray, v0: np.ndarray, te: np.ndarray, p: np.ndarray,
+                   cs: np.ndarray,
                    xs: np.ndarray, grid: np.ndarray, S: np.ndarray, gx: np.ndarray,
                    gv: np.ndarray, bounds: np.ndarray) -> None:
     for c in range(bounds.size - 1):
         if bounds[c + 1] > bounds[c]:
-            _run_chunk_jit(bounds[c], bounds[c + 1], x0, v0, p, cs, xs, grid, S, gx, gv)
+            _run_chunk_jit(bounds[c], bounds[c + 1], x0, v0, te, p, cs, xs, grid, S, gx, gv)
 
 
 #: Chunks over all numba threads; and the same chunks in the calling thread (for callers that

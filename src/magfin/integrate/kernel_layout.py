@@ -27,7 +27,11 @@ P_K, P_GAMMA, P_ALPHA, P_LO, P_HI, P_ESC_LO, P_ESC_HI, P_XREF = 0, 1, 2, 3, 4, 5
 P_TEND, P_ATOL_X, P_ATOL_V, P_RTOL, P_MAX_STEPS, P_MAX_STEP = 8, 9, 10, 11, 12, 13
 P_ORBIT = 14  # 1: locate turning points and center crossings (extremes, period); 0: not
 P_DRAG = 15  # quadratic drag per unit mass (1/m), magfin.physics.model.Model.drag
-N_PARAMS = 16
+#: n > 0: the run ends at its n-th upward crossing of the reference position (located on the
+#: dense output; the state there is the run's end), for the period of a conservative orbit
+#: (:mod:`magfin.integrate.periodic_runs`); 0: it runs to its end time
+P_STOP_CROSS = 16
+N_PARAMS = 17
 
 #: Trajectories one thread advances in lock-step: the length of the attempt loop that the
 #: compiler vectorises (benchmarks/bench_sweep.py measures the choice).

@@ -28,6 +28,7 @@ from magfin.integrate.kernel_layout import (  # noqa: F401
     P_MAX_STEPS,
     P_ORBIT,
     P_RTOL,
+    P_STOP_CROSS,
     P_TEND,
     P_XREF,
     S_CONTACT_T,
@@ -64,7 +65,9 @@ def needs_dense(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, x
     gi = int(S[r, S_GRID_INDEX])
     return ((gi < grid.size and grid[gi] <= t + h)
             or xn <= p[P_LO] or xn >= p[P_HI]
-            or (p[P_ORBIT] != 0.0 and ((x < p[P_XREF] <= xn and S[r, S_CROSS_N] == 0)
+            or (p[P_ORBIT] != 0.0 and ((x < p[P_XREF] <= xn
+                                        and (S[r, S_CROSS_N] == 0
+                                             or S[r, S_CROSS_N] + 1 == p[P_STOP_CROSS]))
                                        or (v * vn <= 0.0 and (v != 0.0 or vn != 0.0))))
             or (S[r, S_ESCAPE_T] != S[r, S_ESCAPE_T]
                 and p[P_ESC_LO] <= x <= p[P_ESC_HI] and not p[P_ESC_LO] <= xn <= p[P_ESC_HI]))
@@ -90,8 +93,9 @@ def record(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: fl
     step (t, t + h] and its dense output (Fx, Fv); True if it ends the run. (A step without a
     dense output records only :func:`record_plain`.)
 
-    A contact ends the run at the located touching time; everything else in the step is taken
-    up to that time only.
+    A contact ends the run at the located touching time, and so does the upward crossing of the
+    reference position that is the run's ``P_STOP_CROSS``-th; everything else in the step is
+    taken up to that time only.
     """
     theta_end = 1.0
     if xn <= p[P_LO] or xn >= p[P_HI]:
@@ -102,6 +106,20 @@ def record(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: fl
         S[r, S_STATUS] = STATUS_CONTACT
         S[r, S_CONTACT_T] = t + theta_end * h
         S[r, S_CONTACT_X] = xn
+    orbit = p[P_ORBIT] != 0.0
+    stopped = False
+    if orbit and x < p[P_XREF] <= xn:
+        th = locate(Fx, x, p[P_XREF], 0.0, theta_end)
+        tc = t + th * h
+        if S[r, S_CROSS_N] == 0:
+            S[r, S_CROSS_FIRST] = tc
+        S[r, S_CROSS_LAST] = tc
+        S[r, S_CROSS_N] += 1
+        if S[r, S_CROSS_N] == p[P_STOP_CROSS]:  # the run ends here (P_STOP_CROSS)
+            theta_end = th
+            xn = p[P_XREF]
+            vn = dense_eval(Fv, v, th)
+            stopped = True
     t_end = t + theta_end * h
     gi = int(S[r, S_GRID_INDEX])
     while gi < grid.size and grid[gi] <= t_end:
@@ -110,13 +128,6 @@ def record(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: fl
         gv[r, gi] = dense_eval(Fv, v, th)
         gi += 1
     S[r, S_GRID_INDEX] = gi
-    orbit = p[P_ORBIT] != 0.0
-    if orbit and x < p[P_XREF] <= xn:
-        tc = t + locate(Fx, x, p[P_XREF], 0.0, theta_end) * h
-        if S[r, S_CROSS_N] == 0:
-            S[r, S_CROSS_FIRST] = tc
-        S[r, S_CROSS_LAST] = tc
-        S[r, S_CROSS_N] += 1
     if orbit and v * vn <= 0.0 and (v != 0.0 or vn != 0.0):
         xe = dense_eval(Fx, x, locate(Fv, v, 0.0, 0.0, theta_end))
         S[r, S_XMIN] = min(S[r, S_XMIN], xe)
@@ -125,7 +136,7 @@ def record(S: np.ndarray, r: int, t: float, h: float, x: float, v: float, xn: fl
     if S[r, S_ESCAPE_T] != S[r, S_ESCAPE_T] and lo <= x <= hi and not lo <= xn <= hi:
         S[r, S_ESCAPE_T] = t + locate(Fx, x, lo if xn < lo else hi, 0.0, theta_end) * h
     record_plain(S, r, t_end, xn, vn)
-    return S[r, S_STATUS] == STATUS_CONTACT
+    return stopped or S[r, S_STATUS] == STATUS_CONTACT
 
 
 @jit()
