@@ -2,19 +2,21 @@
 continuation in the drive frequency.
 
 The fin obeys ``x'' = a(x, x') + U cos(omega t)`` with the model's free acceleration
-``a = F(x) - gamma x' - drag |x'| x'`` (:func:`magfin.physics.model.acceleration`; per unit mass: U
-= F0/m
-for a force F0 on the fin magnet); the damping is the linear term, the drag, or both. A periodic
-orbit of the drive's period is a fixed point of the stroboscopic (Poincaré) map
+``a = F(x) - gamma x' - drag |x'| x'`` (:func:`magfin.physics.model.acceleration`; per unit mass:
+U = F0/m for a force F0 on the fin magnet); the damping is the linear term, the drag, or both. A
+periodic orbit of the drive's period is a fixed point of the stroboscopic (Poincaré) map
 y(0) -> y(2 pi / omega), found by shooting: DOP853 over one period in the phase tau = omega t,
 with the variational equations for the monodromy matrix M = dy(T)/dy(0) and the derivative
 dy(T)/domega integrated alongside, so that Newton's Jacobian [M - I, dy/domega] is exact to the
-integration tolerance. The eigenvalues of M are the orbit's Floquet multipliers (stable when both
-lie inside the unit circle; their product is exp(-gamma T) by Liouville's formula when there is
-no drag, the exponential of the integral of da/dv over the period with it). Pseudo-arclength
-continuation (:mod:`magfin.core.arclength`) in (x(0), v(0), omega) follows the frequency-response
-curve through its folds, where a multiplier crosses +1 and the steady amplitude jumps; between
-two folds lies the unstable branch.
+integration tolerance. The period runs on the compiled DOP853 of
+:mod:`magfin.integrate.shooting` for the power-law models it integrates (scipy's method and step
+sequence, ~20 times cheaper), else through ``solve_ivp`` (:mod:`magfin.dynamics.scipy_shooting`).
+The eigenvalues of M are the orbit's Floquet multipliers (stable when both lie inside the unit
+circle; their product is exp(-gamma T) by Liouville's formula when there is no drag, the
+exponential of the integral of da/dv over the period with it). Pseudo-arclength continuation
+(:mod:`magfin.core.arclength`) in (x(0), v(0), omega) follows the frequency-response curve
+through its folds, where a multiplier crosses +1 and the steady amplitude jumps; between two
+folds lies the unstable branch.
 """
 
 from __future__ import annotations
@@ -25,13 +27,14 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from magfin.core.arclength import ConvergenceError, Curve, correct, tangent, trace
 from magfin.core.errors import MagfinError, check_finite
 from magfin.core.jsonutil import clean, complex_pairs
 from magfin.dynamics.equilibria import analyse
+from magfin.dynamics.scipy_shooting import scipy_period
+from magfin.dynamics.turning_points import quintic_extremum
 from magfin.physics.energetics import equivalent_gamma
 from magfin.physics.model import (
     MODEL_TERMS,
@@ -48,6 +51,9 @@ RTOL = 1e-10
 #: Samples per period for the amplitude and phase of an accepted orbit (the fundamental by an
 #: exact DFT of a trigonometric polynomial; turning points then polished with brentq on v).
 _SAMPLES = 256
+#: The phases of an accepted orbit's samples (rad) and the period's end.
+_PHASES = np.append(np.linspace(0.0, 2 * math.pi, _SAMPLES, endpoint=False), 2 * math.pi)
+_END = np.array([2 * math.pi])
 #: Corrector tolerance (scaled by the well's size): 1e-9 of it, ten times the shooting's noise.
 _TOL = 1e-9
 #: A multiplier counts as outside the unit circle beyond this (the integration's noise is ~1e-10).
@@ -192,7 +198,7 @@ class _Shooter:
     z = (x(0) / A, v(0) / (A w_s), omega / w_s)."""
 
     def __init__(self, model: Model, drive: Drive, center: float, length: float,
-                 omega_scale: float) -> None:
+                 omega_scale: float, compiled: bool | None = None) -> None:
         model.require("the forced response", HONOURS)
         if model.gamma <= 0 and model.drag <= 0:
             raise MagfinError("gamma", model.gamma,
@@ -204,50 +210,47 @@ class _Shooter:
         lo, hi = model.domain
         self.lo, self.hi = lo, hi
         self.periods = 0
+        self.pack = None
+        if compiled is not False:  # the compiled DOP853 where it integrates the model
+            from magfin.integrate.shooting import forced_pack
+
+            self.pack = forced_pack(model)
+            if compiled and self.pack is None:
+                raise MagfinError("model", model.to_dict(), "a power-law model for the "
+                                  "compiled shooting")
 
     def state(self, z: Vector) -> tuple[float, float, float]:
         a, ws = self.length, self.ws
         return self.center + a * float(z[0]), a * ws * float(z[1]), ws * float(z[2])
 
-    def _rhs(self, omega: float) -> Any:
-        u, jac = self.u, self.jac
-        cos, w, w2 = math.cos, 1.0 / omega, 1.0 / omega**2
-
-        def fun(tau: float, s: Vector) -> list[float]:
-            x, v, a1, b1, a2, b2, a3, b3 = s.tolist()
-            acc, dadx, dadv = jac(x, v)
-            acc += u * cos(tau)
-            # monodromy columns (a1, b1), (a2, b2) and d/domega (a3, b3): d/dtau = A y / omega
-            return [v * w, acc * w, b1 * w, (dadx * a1 + dadv * b1) * w, b2 * w,
-                    (dadx * a2 + dadv * b2) * w, b3 * w - v * w2,
-                    (dadx * a3 + dadv * b3) * w - acc * w2]
-
-        return fun
-
-    def period(self, x0: float, v0: float, omega: float, *, dense: bool = False) -> Any:
-        y0 = np.array([x0, v0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0])
+    def _atol(self, omega: float) -> Vector:
         a = self.length
         # units of x, v, the monodromy columns (dx/dx0, dv/dx0), (dx/dv0, dv/dv0), d(x, v)/domega
-        atol = RTOL * np.array([a, a * omega, 1.0, omega, 1 / omega, 1.0, a / omega, a])
-        margin = 1e-3 * (self.hi - self.lo)
+        return RTOL * np.array([a, a * omega, 1.0, omega, 1 / omega, 1.0, a / omega, a])
 
-        def near_magnet(tau: float, s: Vector) -> float:
-            return min(s[0] - self.lo, self.hi - s[0]) - margin
-
-        near_magnet.terminal = True  # type: ignore[attr-defined]
-        sol = solve_ivp(self._rhs(omega), (0.0, 2 * math.pi), y0, method="DOP853", rtol=RTOL,
-                        atol=atol,
-                        events=near_magnet, dense_output=dense)
+    def period(self, x0: float, v0: float, omega: float, tau: Vector = _END) -> Vector:
+        """The 8 components (x, v, the monodromy columns, d(x, v)/domega) at the phases ``tau``
+        (rad, increasing, the last 2 pi) of one period from (x0, v0): shape (8, len(tau))."""
         self.periods += 1
-        if sol.status != 0:
+        margin = 1e-3 * (self.hi - self.lo)
+        contact = (self.lo + margin, self.hi - margin)
+        if self.pack is not None:
+            from magfin.integrate.shooting import period
+
+            ys, status = period(self.pack, self.u, omega, x0, v0, tau, rtol=RTOL,
+                                atol=self._atol(omega), contact=contact)
+        else:
+            ys, status = scipy_period(self.jac, self.u, omega, x0, v0, tau, rtol=RTOL,
+                                      atol=self._atol(omega), contact=contact)
+        if status != 0:
             raise ConvergenceError("the orbit reaches a magnet")
-        return sol
+        return ys
 
     def residual(self, z: Vector) -> tuple[Vector, NDArray[np.float64]]:
         x0, v0, omega = self.state(z)
         if omega <= 0:
             raise MagfinError("frequency", omega / (2 * math.pi), "a frequency > 0 (Hz)")
-        s = self.period(x0, v0, omega).y[:, -1]
+        s = self.period(x0, v0, omega)[:, -1]
         a, ws = self.length, self.ws
         dx = np.array([(s[0] - x0) / a, (s[1] - v0) / (a * ws)])
         mono = np.array([[s[2], s[4]], [s[3], s[5]]]) - np.eye(2)
@@ -259,22 +262,29 @@ class _Shooter:
 
     def orbit(self, z: Vector) -> Orbit:
         x0, v0, omega = self.state(z)
-        sol = self.period(x0, v0, omega, dense=True)
-        s = sol.y[:, -1]
+        ys = self.period(x0, v0, omega, _PHASES)
+        s = ys[:, -1]
         mult = np.linalg.eigvals(np.array([[s[2], s[4]], [s[3], s[5]]]))
-        tau = np.linspace(0.0, 2 * math.pi, _SAMPLES, endpoint=False)
-        xs = sol.sol(tau)[0]
+        tau = _PHASES[:-1]
+        xs, vs = ys[0, :-1], ys[1]
         a1 = 2 * np.mean(xs * np.exp(-1j * tau))
         extremes = list(xs)
-        vs = sol.sol(tau)[1]
-        for j in np.nonzero(np.sign(vs) != np.sign(np.roll(vs, -1)))[0]:
-            t0, t1 = tau[j], tau[j + 1] if j + 1 < _SAMPLES else 2 * math.pi
-            tr = brentq(lambda t: float(sol.sol(t)[1]), t0, t1, xtol=1e-14)
-            extremes.append(float(sol.sol(tr)[0]))
+        for j in np.nonzero(np.sign(vs[:-1]) != np.sign(vs[1:]))[0]:
+            extremes.append(self._turning(omega, _PHASES[j:j + 2], ys[0, j:j + 2], vs[j:j + 2]))
         stable = bool(np.max(np.abs(mult)) < 1 - _STABLE_TOL)
         return Orbit(omega / (2 * math.pi), x0, v0, 0.5 * (max(extremes) - min(extremes)),
                      float(abs(a1)), float(-np.angle(a1)), float(np.mean(xs)),
                      (complex(mult[0]), complex(mult[1])), stable)
+
+    def _turning(self, omega: float, tau: Vector, x: Vector, v: Vector) -> float:
+        """x (m) where v changes sign between two samples: the quintic Hermite interpolant of
+        x, dx/dtau = v / omega and d2x/dtau2 = (a + U cos tau) / omega^2 at both ends; its
+        error 5e-15 of the amplitude times the harmonics' sixth power at 256 samples a period,
+        below the integration's 1e-10."""
+        g = [(self.jac(float(xi), float(vi))[0] + self.u * math.cos(ti)) / omega**2
+             for xi, vi, ti in zip(x, v, tau, strict=True)]
+        return quintic_extremum(float(tau[1] - tau[0]), [float(x[0]), float(x[1])],
+                                [float(v[0]) / omega, float(v[1]) / omega], g)
 
 
 def linear_response(model: Model, drive: Drive, frequency_hz: ArrayLike) -> NDArray[np.float64]:
@@ -306,12 +316,12 @@ def linear_response(model: Model, drive: Drive, frequency_hz: ArrayLike) -> NDAr
     return np.asarray(drive.amplitude / np.hypot(keff - w**2, g * w))
 
 
-def _shooter(model: Model, drive: Drive) -> _Shooter:
+def _shooter(model: Model, drive: Drive, compiled: bool | None = None) -> _Shooter:
     an = analyse(model)
     if an.center is None or an.center.det <= 0:
         raise MagfinError("model", model.to_dict(), "a design with a center to oscillate about")
     length = an.max_amplitude if an.max_amplitude else 0.5 * (model.domain[1] - model.domain[0])
-    return _Shooter(model, drive, an.center.x, length, math.sqrt(an.center.det))
+    return _Shooter(model, drive, an.center.x, length, math.sqrt(an.center.det), compiled)
 
 
 def _equivalent_damping(model: Model, keff: float, omega: float, u: float) -> float:
@@ -351,13 +361,14 @@ def _start(sh: _Shooter, omega: float) -> Vector:
         pass
     periods = min(400, math.ceil(2 * math.log(1e6) / (gamma * 2 * math.pi / omega)))
     for _ in range(periods):
-        y = sh.period(x, v, omega).y[:2, -1]
+        y = sh.period(x, v, omega)[:2, -1]
         x, v = float(y[0]), float(y[1])
     z = np.array([(x - sh.center) / sh.length, v / (sh.length * sh.ws), omega / sh.ws])
     return correct(sh.residual, z, normal, float(z[2]), tol=_TOL)[0]
 
 
-def periodic_orbit(model: Model, drive: Drive, frequency_hz: float) -> Orbit:
+def periodic_orbit(model: Model, drive: Drive, frequency_hz: float, *,
+                   compiled: bool | None = None) -> Orbit:
     """The steady orbit at one drive frequency (Hz) that the small-amplitude phasor's state
     settles onto (the low-amplitude branch inside a hysteresis loop).
 
@@ -369,19 +380,23 @@ def periodic_orbit(model: Model, drive: Drive, frequency_hz: float) -> Orbit:
         The forcing amplitude (m s^-2).
     frequency_hz : float, Hz
         Drive frequency, > 0.
+    compiled : bool or None
+        The shooting's integrator: None the compiled DOP853
+        (:mod:`magfin.integrate.shooting`) where it integrates the model, else scipy's; True
+        the compiled one (an error for a model it cannot integrate); False scipy's.
 
     Returns
     -------
     Orbit
     """
     f = check_finite("frequency", frequency_hz, positive=True, unit="Hz")
-    sh = _shooter(model, drive)
+    sh = _shooter(model, drive, compiled)
     return sh.orbit(_start(sh, 2 * math.pi * f))
 
 
 def frequency_response(model: Model, drive: Drive, f_start: float, f_end: float, *,
                        frequencies: ArrayLike = (), ds: float = 0.02, ds_max: float = 0.02,
-                       max_steps: int = 2000) -> ResponseResult:
+                       max_steps: int = 2000, compiled: bool | None = None) -> ResponseResult:
     """Continue the periodic response in the drive frequency from ``f_start`` to ``f_end`` (Hz).
 
     The curve starts on the orbit of :func:`periodic_orbit` at ``f_start`` (start away from
@@ -402,6 +417,8 @@ def frequency_response(model: Model, drive: Drive, f_start: float, f_end: float,
         small-amplitude angular frequency, x in units of the largest bounded amplitude).
     max_steps : int
         Most continuation steps.
+    compiled : bool or None
+        The shooting's integrator, as :func:`periodic_orbit`.
 
     Returns
     -------
@@ -413,7 +430,7 @@ def frequency_response(model: Model, drive: Drive, f_start: float, f_end: float,
         raise MagfinError("frequency range", [fa, fb], "two different frequencies (Hz)")
     sample = [check_finite("frequency", f, positive=True, unit="Hz")
               for f in np.atleast_1d(np.asarray(frequencies, dtype=float))]
-    sh = _shooter(model, drive)
+    sh = _shooter(model, drive, compiled)
     wa, wb = 2 * math.pi * fa / sh.ws, 2 * math.pi * fb / sh.ws
     z0 = _start(sh, 2 * math.pi * fa)
     cv = trace(sh.residual, z0, np.array([0.0, 0.0, 1.0 if wb > wa else -1.0]), bounded=2,

@@ -13,7 +13,8 @@ by rounding (tests/test_closed_loop_kernel.py measures by how much). The step bu
 
 The plant is :func:`magfin.physics.model.scalar_acceleration` of a power-law model (spring,
 magnets with the bias folded in, linear damping, quadratic drag): :func:`qualifies` says whether
-a model is one.
+a model is one. The forced response's shooting runs one drive period with its variational
+equations through the same kernel (:mod:`magfin.integrate.shooting`, the law ``FORCED``).
 
 Cost (paper design): the 64 runs of ``magfin.paper.extensions.controller_table`` take 0.3-0.4
 CPU-s of integration here against 17.8 CPU-s through ``solve_ivp``; compiling :func:`solve`
@@ -187,7 +188,7 @@ def solve(y0: FloatArray, t_eval: FloatArray, t_end: float, rtol: float, atol: F
         t_new = t
         failed = False
         while True:
-            if h_abs < min_step:
+            if not h_abs >= min_step:  # (a NaN step, from a NaN derivative, fails too)
                 failed = True
                 break
             t_new = t + h_abs

@@ -18,6 +18,8 @@ linearizing x*, A, omega, phi, kp, kd, then the model's acceleration
 afo         x*, A, k_a, k_h, coupling, u_max, 2 n, mean of cos^2n  (states: phi, omega_h, h)
 bias-start  b, T_ramp, T_release, E_release, has E_release, x_l, x_r, alpha, hold offset
             (0: none), then the unbiased V(x)'s terms, then the hold (energy) law's p
+forced      U / omega^2, 1 / omega, then the plant's acceleration pack in the phase tau
+            (states: the shooting's variational columns; :mod:`magfin.integrate.shooting`)
 =========== ==============================================================================
 
 The model packs: acceleration ``k, gamma, drag, alpha, n, c_1..c_n, x_1..x_n`` (the magnets of
@@ -41,10 +43,11 @@ from magfin.physics.model import Model
 FloatArray = NDArray[np.float64]
 
 #: The law codes.
-PID, FEEDFORWARD, ENERGY, LINEARIZING, AFO, BIAS_START = 1, 2, 3, 4, 5, 6
+PID, FEEDFORWARD, ENERGY, LINEARIZING, AFO, BIAS_START, FORCED = 1, 2, 3, 4, 5, 6, 7
 
 #: Internal states of each law (bias-start's hold law, the energy law, has none).
-N_STATES = {PID: 1, FEEDFORWARD: 1, ENERGY: 0, LINEARIZING: 0, AFO: 3, BIAS_START: 1}
+N_STATES = {PID: 1, FEEDFORWARD: 1, ENERGY: 0, LINEARIZING: 0, AFO: 3, BIAS_START: 1,
+            FORCED: 6}
 
 _PID_N = 7  # length of the pid block (the feedforward's model pack follows it)
 _ENERGY_N = 7
@@ -324,6 +327,37 @@ def acceleration(p: FloatArray, o: int, x: float, v: float) -> float:
 
 
 @jit()
+def acceleration_jacobian(p: FloatArray, o: int, x: float, v: float) -> tuple[float, float]:
+    """(da/dx (s^-2), da/dv (s^-1)) of the acceleration pack at ``p[o:]``: da/dx = -k + sum_i
+    alpha c_i |d_i|^-(alpha+1) (d_i = x - x_i), da/dv = -gamma - 2 drag |v|, as
+    :func:`magfin.physics.scalar_rhs.scalar_acceleration_jacobian`."""
+    n = int(p[o + 4])
+    alpha = p[o + 3]
+    dx = -p[o]
+    for i in range(n):
+        dx += alpha * p[o + 5 + i] * abs(x - p[o + 5 + n + i]) ** (-alpha - 1.0)
+    return dx, -p[o + 1] - 2.0 * p[o + 2] * abs(v)
+
+
+@jit()
+def _forced(p: FloatArray, t: float, x: float, v: float, z: FloatArray,
+            dz: FloatArray) -> float:
+    """The drive U cos(omega t) in the phase t = omega t_real of the state (x, w = v / omega),
+    the plant ``p[2:]`` scaled to it, and its variational equations (z: the monodromy columns
+    d(x, w)/dx0 and d(x, w)/dv0, then (dx/domega, (dv/domega)/omega);
+    :mod:`magfin.integrate.shooting`)."""
+    u = p[0] * math.cos(t)
+    gx, gw = acceleration_jacobian(p, 2, x, v)
+    dz[0] = z[1]
+    dz[1] = gx * z[0] + gw * z[1]
+    dz[2] = z[3]
+    dz[3] = gx * z[2] + gw * z[3]
+    dz[4] = z[5] - v * p[1]
+    dz[5] = gx * z[4] + gw * z[5] - (acceleration(p, 2, x, v) + u) * p[1]
+    return u
+
+
+@jit()
 def potential(p: FloatArray, o: int, x: float) -> float:
     """V(x) (J/kg) of the potential pack at ``p[o:]``, in scalar_potential's order."""
     n = int(p[o + 2])
@@ -417,4 +451,6 @@ def law_output(code: int, p: FloatArray, t: float, x: float, v: float, z: FloatA
         return u
     if code == BIAS_START:
         return _bias_start(p, t, x, v, z, dz)
+    if code == FORCED:
+        return _forced(p, t, x, v, z, dz)
     return math.nan
