@@ -44,9 +44,9 @@ PEAK_FRACTIONS = (0.15, 0.3, 0.6)
 #: moves down to 0.75 of the damped linear peak sqrt(k_eff - gamma^2/2) / 2 pi if that is lower
 #: (heavy damping moves the peak down).
 FREQUENCY_SPAN = (0.7, 1.25)
-#: Continuation step (scaled arclength) of the report's curves: 0.05 gives 25-45 orbits a
-#: curve (1-2 s each on the paper's design, the report's largest cost after Fig. 4); the folds
-#: are located by brentq regardless.
+#: Continuation step (scaled arclength) of the report's curves: 0.05 gives 23-45 orbits a
+#: curve (the figure's three curves 0.1 CPU-s on the paper's design with the compiled shooting
+#: loaded, 1.4 CPU-s through solve_ivp); the folds are located by brentq regardless.
 STEP = 0.05
 
 
