@@ -272,3 +272,31 @@ def test_warm_compiles_the_one_signature() -> None:
     # it (CPU seconds, > 0)
     assert closed_loop.warm() >= 0.0
     assert len(closed_loop.solve.signatures) == 1
+
+
+@pytest.mark.parametrize("name", list(DESIGNS))
+def test_acceleration_jacobian_is_the_models(name: str) -> None:
+    # the forced shooting's variational equations: the pack's analytic da/dx, da/dv against
+    # the model's plain-float jacobian (same formula, another code) and central differences
+    # of the pack's own a(x, v) (step 1e-6 of the well: truncation ~1e-12 relative)
+    from magfin.integrate.closed_loop_laws import acceleration, acceleration_jacobian
+    from magfin.physics.scalar_rhs import scalar_acceleration_jacobian
+
+    m = DESIGNS[name]().model()
+    p = np.array(closed_loop.acceleration_pack(m), dtype=np.float64)
+    ref = scalar_acceleration_jacobian(m)
+    lo, hi = m.domain
+    h = 1e-6 * (hi - lo)
+    for x in np.linspace(lo, hi, 9)[1:-1] + 1e-4 * (hi - lo):
+        for v in (-0.3, 0.0, 0.2):
+            ax, av = acceleration_jacobian(p, 0, float(x), v)
+            _, rx, rv = ref(float(x), v)
+            assert (ax, av) == pytest.approx((rx, rv), rel=1e-12, abs=1e-12 * abs(m.k))
+            fx = (acceleration(p, 0, x + h, v) - acceleration(p, 0, x - h, v)) / (2 * h)
+            # a is quadratic in v away from v = 0 (exact differences there); at v = 0 the
+            # kink of |v| v leaves drag dv; rounding 4 eps |a| / (2 dv)
+            dv = 1e-3
+            fv = (acceleration(p, 0, x, v + dv) - acceleration(p, 0, x, v - dv)) / (2 * dv)
+            rounding = 4e-16 * abs(acceleration(p, 0, x, v)) / dv
+            assert ax == pytest.approx(fx, rel=1e-6, abs=1e-6 * abs(m.k))
+            assert av == pytest.approx(fv, abs=m.drag * dv + rounding + 1e-12)
