@@ -12,6 +12,9 @@ from __future__ import annotations
 import sys
 import warnings
 
+from magfin.cli import blas_threads  # noqa: F401  (first: before numpy loads OpenBLAS)
+
+# isort: split
 import click
 
 from magfin.cli import (
