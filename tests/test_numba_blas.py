@@ -18,9 +18,11 @@ _SCRIPT = """
 import sys
 import numpy as np
 from magfin.design.files import paper_design
+from magfin.integrate import aot
 from magfin.integrate.batch import integrate_batch
 
-r = integrate_batch(paper_design().model(), [1e-3], 0.0, 0.05, step_tolerance=1e-9)
+with aot.jit_only():  # the JIT kernel's first run (one block would take the AOT module)
+    r = integrate_batch(paper_design().model(), [1e-3], 0.0, 0.05, step_tolerance=1e-9)
 assert r.status[0] == 0, r.status
 assert "scipy.linalg" not in sys.modules, "scipy.linalg imported by the first kernel run"
 assert "scipy.linalg.cython_blas" in sys.modules

@@ -371,7 +371,9 @@ def test_interrupted_run_leaves_nothing(tmp_path: Path, monkeypatch: pytest.Monk
 
 def test_sigterm_leaves_nothing(tmp_path: Path) -> None:
     out = tmp_path / "results"
-    proc = subprocess.Popen([sys.executable, "-m", "magfin", "reproduce", "--out", str(out)],
+    # --no-cache: a cached report takes about a second, over before the signal is sent
+    proc = subprocess.Popen([sys.executable, "-m", "magfin", "reproduce", "--out", str(out),
+                             "--no-cache"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONPATH": str(Path(magfin.__file__).parents[1])})
     # wait until the run is under way (its temporary folder exists), then stop it

@@ -166,7 +166,22 @@ def disk_lattice(radius: float, *, rings: int, sectors: int) -> PanelLattice:
 
 def checked_count(name: str, value: Any, low: int) -> int:
     """``value`` as an int from ``low`` to :data:`MAX_PANELS`, else :class:`MagfinError` naming
-    ``name`` (a count of panels or a resolution)."""
+    ``name`` (a count of panels or a resolution).
+
+    Parameters
+    ----------
+    name : str
+        The parameter named in the refusal.
+    value : Any
+        The count given.
+    low : int
+        The smallest count allowed.
+
+    Returns
+    -------
+    int
+        ``value`` as an int.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
         raise MagfinError(name, value, f"an integer >= {low}")
     if value > MAX_PANELS:
@@ -199,7 +214,19 @@ def wall_image(lattice: PanelLattice, wall_x: float) -> PanelLattice:
 
 
 def mirror_index(lattice: PanelLattice) -> NDArray[np.intp] | None:
-    """Index of each panel's mirror image in y = 0, or None if the lattice is not symmetric."""
+    """Index of each panel's mirror image in y = 0, or None if the lattice is not symmetric.
+
+    Parameters
+    ----------
+    lattice : PanelLattice
+        The plate's panels (centres matched to 1e-9 of the lattice's size).
+
+    Returns
+    -------
+    ndarray of int or None
+        ``index[i]``: the panel whose centre is panel i's mirrored in y = 0; None if some
+        panel has none (or lies on y = 0).
+    """
     cen = lattice.centres
     scale = float(np.max(np.abs(lattice.corners)))
     key = np.round(cen / (1e-9 * scale)).astype(np.int64)  # |key| <= 1e9

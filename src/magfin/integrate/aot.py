@@ -153,7 +153,13 @@ def serial_kernel(folder: Path | None = None) -> Callable[..., None] | None:
 @contextmanager
 def jit_only() -> Iterator[None]:
     """Within the block, :func:`serial_kernel` returns None: runs use the JIT kernel (to fill
-    numba's cache with it, or to compare the two)."""
+    numba's cache with it, or to compare the two).
+
+    Returns
+    -------
+    Iterator[None]
+        A context manager's generator: the block runs at its one ``yield``.
+    """
     _off.append(True)
     try:
         yield
