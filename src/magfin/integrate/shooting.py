@@ -1,7 +1,8 @@
 """One drive period of the forced fin with its variational equations, on the compiled closed
-loop (:func:`magfin.integrate.closed_loop.solve`, the law :data:`~magfin.integrate.
-closed_loop_laws.FORCED`): the shooting of :mod:`magfin.dynamics.forced` for the models
-:func:`magfin.integrate.closed_loop.qualifies` accepts.
+loop (:func:`magfin.integrate.closed_loop.solve` with the law
+:data:`~magfin.integrate.closed_loop_laws.FORCED`): the shooting of
+:mod:`magfin.dynamics.forced` for the models :func:`magfin.integrate.closed_loop.qualifies`
+accepts.
 
 The shooting integrates ``x'' = a(x, x') + U cos(omega t)`` over one period in the phase
 tau = omega t, the state (x, v), the monodromy columns d(x, v)/dx0, d(x, v)/dv0 and d(x, v)/domega
