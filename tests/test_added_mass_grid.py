@@ -44,7 +44,8 @@ def test_grid_path_is_the_ring_sum(index: int) -> None:
     lat = _design_lattices()[index]
     rng = np.random.default_rng(index)
     span = np.ptp(lat.corners.reshape(-1, 2), axis=0)
-    pts = np.concatenate([lat.centres, rng.uniform(-span, 2 * span, (40, 2)),
+    # every 4th centre: the PET lattice has ~3,000 panels, and the ring sum costs panels x points
+    pts = np.concatenate([lat.centres[::4], rng.uniform(-span, 2 * span, (40, 2)),
                           lat.corners.reshape(-1, 2)[::7]])
     for lt in (lat, wall_image(lat, -1e-3)):
         assert lt.grids is not None

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 
 import numpy as np
 import pytest
@@ -23,6 +24,9 @@ from magfin.studies.tolerance_sampling import parse_spreads
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 SPREADS = ("magnets.remanence=0.05", "fin.thickness=0.08", "magnets.position=3e-4")
+
+#: The soak (MAGFIN_SLOW=1) adds the two-dimensional bank of exact-law tables.
+SLOW = os.environ.get("MAGFIN_SLOW") == "1"
 
 
 def _repelling(paper: Design) -> Design:
@@ -207,14 +211,17 @@ def test_combination_failures_against_the_design_path(paper: Design) -> None:
     assert "inside a magnet" in text and "winding clear of the fin" in text and "bore" in text
 
 
-def test_exact_law_shape_spreads_against_analyse(paper: Design) -> None:
-    """Under the exact law, spreads of the magnets' radius and length (each a new table per
-    geometry) through the bank of laws: 30 builds made one by one (their own CylinderLaw
-    tables, analyse()) agree with the vectorised builds. The bank is checked to 1e-8 of the
-    law (BANK_RTOL); the fixed points and f0 move by about that: 1e-7."""
+@pytest.mark.parametrize("shape", [
+    ["magnets.radius=0.02"],
+    pytest.param(["magnets.radius=0.02", "magnets.length=0.02"], marks=pytest.mark.skipif(
+        not SLOW, reason="a two-dimensional bank of exact-law tables, ~14 s; MAGFIN_SLOW=1"))])
+def test_exact_law_shape_spreads_against_analyse(paper: Design, shape: list[str]) -> None:
+    """Under the exact law, spreads of the magnets' radius (and, in the soak, length; each a
+    new table per geometry) through the bank of laws: 30 builds made one by one (their own
+    CylinderLaw tables, analyse()) agree with the vectorised builds. The bank is checked to
+    1e-8 of the law (BANK_RTOL); the fixed points and f0 move by about that: 1e-7."""
     d = paper.replace(force_law="exact")
-    spreads = parse_spreads(["magnets.radius=0.02", "magnets.length=0.02",
-                             "magnets.position=2e-4"])
+    spreads = parse_spreads([*shape, "magnets.position=2e-4"])
     r = tolerance(d, spreads, samples=100, seed=4, sensitivity=False)
     dims = tdim.dimensions(d, r.spreads)
     worst, centers = 0.0, 0
