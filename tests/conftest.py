@@ -29,6 +29,21 @@ def cli_error(capsys: pytest.CaptureFixture[str], *args: str) -> str:
     return err
 
 
+#: The test files that take longest (seconds of one worker, measured 2026-12-21 with
+#: ``--durations=0``), run first: pytest-xdist's ``--dist loadfile`` hands files out in
+#: collection order, and a long file handed out last keeps one core busy while the other idles.
+HEAVY_FIRST = ("test_tolerance_magpylib.py", "test_report.py", "test_tolerance_builds.py",
+               "test_tolerance.py", "test_section_cache.py", "test_coil_for_driver.py",
+               "test_modal_dynamics.py", "test_driven.py", "test_explore.py")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Put the files of :data:`HEAVY_FIRST` first, in that order (a stable sort: the tests
+    within a file, and all other files, keep their order)."""
+    rank = {name: i for i, name in enumerate(HEAVY_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
 @pytest.fixture(autouse=True, scope="session")
 def no_section_cache() -> Iterator[None]:
     """No test reuses another's report sections (a test that patches a step would leave a

@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -123,7 +124,9 @@ def _bang_bang_turning_points(design: Design, r: DriverCoil, start: float,
     return float(x.max() - xc), float(xc - x.min())
 
 
-@pytest.mark.parametrize("name", ["pet_water", "pet_air", "paper", "lopsided"])
+@pytest.mark.parametrize("name", ["pet_water", pytest.param("pet_air", marks=pytest.mark.skipif(
+    os.environ.get("MAGFIN_SLOW") != "1", reason="a third design, ~2 s; MAGFIN_SLOW=1")),
+    "paper", "lopsided"])
 def test_bang_bang_steady_orbit_is_the_largest_amplitude(
         name: str, designs: dict[str, Design], answers: dict[str, DriverCoil]) -> None:
     # the coil pumping as hard as it can settles where its work per cycle meets the loss: the

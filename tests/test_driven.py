@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -18,6 +19,9 @@ from magfin.physics.model import Model
 
 A = 2e-3
 Setup = tuple[Design, Model, Reference]
+
+#: The soak (MAGFIN_SLOW=1) adds the CLI's voltage-driven run.
+SLOW = os.environ.get("MAGFIN_SLOW") == "1"
 
 
 @pytest.fixture(scope="module")
@@ -104,6 +108,8 @@ def test_voltage_drive_at_rest_charges_the_coil_at_v_over_l(setup: Setup) -> Non
     assert err.value.parameter == "drive"
 
 
+@pytest.mark.skipif(not SLOW, reason="scipy's Radau over 3 periods, ~9 s; MAGFIN_SLOW=1 (the "
+                    "driven run's energy books are tested in-process)")
 def test_cli_voltage_drive_json(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run_cli(capsys, "control", "--initial-position", "0.002", "--drive",
                            "voltage", "--t-end", "1.5", "--json")
@@ -115,5 +121,8 @@ def test_cli_voltage_drive_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert d["max_current"] <= 0.02 * (1 + 1e-6)
     assert abs(d["electrical_energy"] - d["joule_energy"] - d["mechanical_work"]
                - d["magnetic_energy_change"]) <= 1e-6 * d["electrical_energy"]
+
+
+def test_cli_drive_refusal(capsys: pytest.CaptureFixture[str]) -> None:
     assert "--drive" in cli_error(capsys, "control", "--initial-position", "0.002", "--drive",
                                   "x")

@@ -20,6 +20,7 @@ no-cycle rule keeps the arrows one way)::
 from __future__ import annotations
 
 import ast
+import functools
 from collections import defaultdict
 from pathlib import Path
 
@@ -85,7 +86,11 @@ def _imports(module: str, path: Path) -> set[str]:
     return found
 
 
-GRAPH = {m: _imports(m, p) for m, p in MODULES.items()}
+@functools.cache
+def _graph() -> dict[str, set[str]]:
+    """Each module's magfin imports (parsed when a test asks: not at collection, which every
+    pytest-xdist worker pays)."""
+    return {m: _imports(m, p) for m, p in MODULES.items()}
 
 
 def _rank(module: str) -> int:
@@ -103,7 +108,7 @@ def test_every_folder_has_a_layer() -> None:
 
 
 def test_imports_go_downwards() -> None:
-    upward = sorted((m, t) for m, ts in GRAPH.items() for t in ts if _rank(t) > _rank(m))
+    upward = sorted((m, t) for m, ts in _graph().items() for t in ts if _rank(t) > _rank(m))
     assert not upward, "imports that reach up a layer:\n" + "\n".join(f"{m} -> {t}"
                                                                     for m, t in upward)
 
@@ -121,7 +126,7 @@ def _cycles() -> list[list[str]]:
         counter[0] += 1
         stack.append(v)
         on.add(v)
-        for w in GRAPH[v]:
+        for w in _graph()[v]:
             if w not in index:
                 visit(w)
                 low[v] = min(low[v], low[w])
@@ -138,7 +143,7 @@ def _cycles() -> list[list[str]]:
             if len(comp) > 1:
                 found.append(sorted(comp))
 
-    for v in sorted(GRAPH):
+    for v in sorted(_graph()):
         if v not in index:
             visit(v)
     return found
@@ -167,7 +172,7 @@ def test_the_checker_sees_every_kind_of_import(tmp_path: Path) -> None:
     assert _imports("magfin.dynamics.probe", src) == {
         "magfin.core.errors", "magfin.design.assembly", "magfin.studies.sweep",
         "magfin.physics.model", "magfin.cli.common"}
-    assert "magfin.design.adapters" in GRAPH["magfin.design.assembly"]  # inside a method
+    assert "magfin.design.adapters" in _graph()["magfin.design.assembly"]  # inside a method
 
 
 def test_no_two_modules_share_a_name() -> None:

@@ -236,11 +236,13 @@ def test_bad_mode_counts_are_refused(bad: Any) -> None:
 
 def test_input_force_drives_the_magnet_node() -> None:
     # a static force F at the magnet node, the magnets off, eta = 0 but the drag keeping it
-    # quiet: the magnet settles at F/K (the beam's stiffness at the magnet, K = 3 EJ L/(a^2 b^2))
+    # quiet: the magnet settles at F/K (the beam's stiffness at the magnet, K = 3 EJ L/(a^2 b^2));
+    # loss factor 0.5 is a damping ratio of 0.25 on every mode: the first mode's transient falls
+    # exp(-2 pi 0.25) = 0.21 a period, below 1e-7 after 12 (the higher modes faster)
     d = _water()
     mf = design_modal_fin(d, 3, added_mass="strip", loss_factor=0.5)
     force = 1e-3
-    run = mf.simulate(0.0, 40 / mf.linear_frequencies(magnets=False)[0], magnets=False,
+    run = mf.simulate(0.0, 12 / mf.linear_frequencies(magnets=False)[0], magnets=False,
                       force=lambda t: force)
     assert run.x[-1] == pytest.approx(force / d.K, rel=1e-3)
 

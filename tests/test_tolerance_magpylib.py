@@ -169,16 +169,16 @@ def test_build_by_build_budget(capsys: pytest.CaptureFixture[str]) -> None:
 def test_three_shape_spreads_on_one_magnet(paper: Design) -> None:
     """The exact law with a magnet's radius and length and the fin magnet's radius: no bank
     follows three shape dimensions (9^3 tables), so every build goes through the one path.
-    30 builds made by hand (dataclasses.replace of the magnets and the fin magnet) and analysed
+    12 builds made by hand (dataclasses.replace of the magnets and the fin magnet) and analysed
     agree to rounding, and the Sobol indices come for each of the three spreads."""
     d = paper.replace(force_law="exact")
     spreads = ["magnets.radius=0.02", "magnets.length=0.02", "fin_magnet.radius=0.02"]
-    # 30 builds to check by hand; the Sobol matrices at their smallest (the indices need only
-    # be finite here): 30 + 8 (5 + 2) builds at ~60 ms each
-    r = tolerance(d, parse_spreads(spreads), samples=30, seed=3, sensitivity_samples=8)
+    # 12 builds to check by hand; the Sobol matrices at their smallest (the indices need only
+    # be finite here): 12 + 8 (5 + 2) builds at ~60 ms each
+    r = tolerance(d, parse_spreads(spreads), samples=12, seed=3, sensitivity_samples=8)
     assert "direct" in r.settings["check"]
     col = {lab: j for j, lab in enumerate(r.labels)}
-    for j in range(30):
+    for j in range(12):
         v = r.inputs[j]
         mags = list(d.magnets)
         for i, side in ((d.left_index, "left"), (d.right_index, "right")):
@@ -220,6 +220,8 @@ def test_magpylib_budget_names_the_most_samples(capsys: pytest.CaptureFixture[st
         tmag.study_seconds(d, dims, most + 1, most + 1, 0, budget=cap)
 
 
+@pytest.mark.skipif(not SLOW, reason="the PET fin's magpylib tables through the CLI, ~10 s; "
+                    "MAGFIN_SLOW=1 (the law's numbers are tested against getFT above)")
 def test_magpylib_cli_json(capsys: pytest.CaptureFixture[str]) -> None:
     """The command under --force-law magpylib: the JSON names the law, and its check."""
     code, out, err = run_cli(capsys, "tolerance", "--design",
