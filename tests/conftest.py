@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 
 import pytest
+from hypothesis import settings
 
 from magfin.cli import main
 from magfin.design import Design
@@ -28,6 +30,12 @@ def cli_error(capsys: pytest.CaptureFixture[str], *args: str) -> str:
     assert len(err.splitlines()) == 1
     return err
 
+
+# Property tests draw the same examples every default run (a CI run is then red or green for
+# the code, not for the draw); the soak (MAGFIN_SLOW=1) draws new ones each time. A draw that
+# once found a bug stays as an @example beside its test.
+settings.register_profile("magfin", derandomize=os.environ.get("MAGFIN_SLOW") != "1")
+settings.load_profile("magfin")
 
 #: The test files that take longest (seconds of one worker, measured 2026-12-21 with
 #: ``--durations=0``), run first: pytest-xdist's ``--dist loadfile`` hands files out in

@@ -7,7 +7,7 @@ from decimal import Decimal, getcontext
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from magfin.dynamics.equilibria import (
@@ -216,6 +216,10 @@ designs = st.builds(
 
 @settings(max_examples=60, deadline=None)
 @given(designs)
+# found by a random run: magnets at 1e-126 (the spring alone), where Brent's extrapolation
+# divides by an underflowed denominator; a numpy-scalar rtol made that a RuntimeWarning
+@example(Model(k=50.0, c=(1.686695439778188e-126, 1.686695439778188e-126),
+               positions=(-0.02, 0.0078125), alpha=2.0, bias=0.0))
 def test_random_designs_force_balance_and_nothing_missed(m: Model) -> None:
     pts = fixed_points(m)
     lo, hi = m.domain

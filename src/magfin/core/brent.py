@@ -46,6 +46,9 @@ def brentq(f: Callable[[float], float], a: float, b: float, *, xtol: float = 2e-
     RuntimeError
         No convergence within ``maxiter`` iterations (as scipy).
     """
+    # plain floats throughout (a numpy scalar tolerance would make every iterate one, and turn
+    # the ZeroDivisionError the extrapolation relies on into a NaN and a RuntimeWarning)
+    xtol, rtol = float(xtol), float(rtol)
     if not xtol > 0:
         raise ValueError(f"xtol too small ({xtol:g} <= 0)")
     if not rtol >= RTOL_FLOOR:
