@@ -8,6 +8,11 @@ from typing import Any
 
 import numba
 
+from magfin.core.kernel_cache import clear_stale_package_caches
+
+# before any kernel module decorates its functions (and numba loads their cache entries)
+clear_stale_package_caches()
+
 
 def jit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
     """numba.njit with a cache when numba can find a writable cache directory.
