@@ -27,9 +27,10 @@ locating every crossing, at one dense output per run instead of one per period).
 Caching: the functions are compiled with ``cache=True`` when numba finds a writable cache
 directory (next to this file, else numba's user-wide cache, or ``NUMBA_CACHE_DIR`` if set); when
 it finds none, decorating with ``cache=True`` raises, and they are compiled without a cache.
-numba checks a cached function against its own file only: after editing :mod:`magfin.core.jit`,
-:mod:`magfin.integrate.dop853_step` or :mod:`magfin.integrate.trajectory_record`, or regenerating
-:mod:`magfin.integrate.dop853_block` (whose script does it), clear this module's cache.
+numba checks a cached function against its own file only; :mod:`magfin.core.kernel_cache` drops
+every kernel's entries when any of their sources (:mod:`magfin.core.jit`,
+:mod:`magfin.integrate.dop853_step`, :mod:`magfin.integrate.trajectory_record`,
+:mod:`magfin.integrate.dop853_block`, ...) changed.
 """
 
 from __future__ import annotations

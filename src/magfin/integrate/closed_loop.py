@@ -20,9 +20,9 @@ Cost (paper design): the 64 runs of ``magfin.paper.extensions.controller_table``
 CPU-s of integration here against 17.8 CPU-s through ``solve_ivp``; compiling :func:`solve`
 takes ~8 CPU-s once (:func:`warm`, ``make``'s install step), loading it from numba's cache
 0.01 CPU-s once numba is initialised (~0.5 CPU-s for numba's first cached function in a
-process). numba's cache tracks this file only: after editing
-:mod:`magfin.integrate.closed_loop_laws` or :mod:`magfin.integrate.dop853_step`, touch this file
-(or clear its ``__pycache__``) so that the cached kernel is rebuilt.
+process). numba's cache tracks this file only; :mod:`magfin.core.kernel_cache` drops every
+kernel's entries when any of their sources (:mod:`magfin.integrate.closed_loop_laws`,
+:mod:`magfin.integrate.dop853_step`, ...) changed, so that an edit there is compiled in.
 """
 
 from __future__ import annotations
