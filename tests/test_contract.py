@@ -109,6 +109,20 @@ def test_batch_kernel_is_rhs(models: dict[str, Model], name: str, backend: str) 
         assert r.v_final[j] == pytest.approx(ref[1], abs=1e-9 * math.sqrt(m.k))
 
 
+def test_periodic_batch_runs_are_rhs(models: dict[str, Model]) -> None:
+    # the conservative path (magfin.integrate.periodic_runs: two periods, then the remainder of
+    # t_end modulo the period) with every term it takes on: three lopsided magnets and a bias
+    m = models["three magnets"].replace(gamma=0.0, drag=0.0)
+    r = integrate_batch(m, np.array(X0), 0.0, 3.0, tolerance=1e-9)
+    full = integrate_batch(m, np.array(X0), 0.0, 3.0, tolerance=1e-9, periodic=False)
+    assert np.sum(r.steps) < 0.5 * np.sum(full.steps)  # the periodic path was taken
+    for j, x0 in enumerate(X0):
+        ref = _reference(m, [x0, 0.0], 3.0)
+        # the answer's tolerance 1e-9 m (the reference's own error ~1e-12 m over 3 s)
+        assert r.x_final[j] == pytest.approx(ref[0], abs=1e-9)
+        assert r.v_final[j] == pytest.approx(ref[1], abs=1e-9 * math.sqrt(m.k))
+
+
 @pytest.mark.parametrize("scheduler", ["local", "processes"])
 def test_sweep_is_rhs(models: dict[str, Model], scheduler: str) -> None:
     m = models["drag+damping+bias"]

@@ -166,6 +166,17 @@ def test_build_by_build_budget(capsys: pytest.CaptureFixture[str]) -> None:
     assert 2 <= int(found.group(1)) < 1000
 
 
+def _three_shape_build(d: Design, col: dict[str, int], v: np.ndarray) -> Design:
+    """The build of sample ``v`` of the three shape spreads, made by hand: each fixed magnet's
+    radius and length and the fin magnet's radius put in with dataclasses.replace."""
+    mags = list(d.magnets)
+    for i, side in ((d.left_index, "left"), (d.right_index, "right")):
+        mags[i] = dataclasses.replace(mags[i], radius=float(v[col["magnets.radius." + side]]),
+                                      length=float(v[col["magnets.length." + side]]))
+    fm = dataclasses.replace(d.fin_magnet, radius=float(v[col["fin_magnet.radius"]]))
+    return d.replace(magnets=tuple(mags), fin_magnet=fm)
+
+
 def test_three_shape_spreads_on_one_magnet(paper: Design) -> None:
     """The exact law with a magnet's radius and length and the fin magnet's radius: no bank
     follows three shape dimensions (9^3 tables), so every build goes through the one path.
@@ -180,12 +191,7 @@ def test_three_shape_spreads_on_one_magnet(paper: Design) -> None:
     col = {lab: j for j, lab in enumerate(r.labels)}
     for j in range(12):
         v = r.inputs[j]
-        mags = list(d.magnets)
-        for i, side in ((d.left_index, "left"), (d.right_index, "right")):
-            mags[i] = dataclasses.replace(mags[i], radius=float(v[col["magnets.radius." + side]]),
-                                          length=float(v[col["magnets.length." + side]]))
-        fm = dataclasses.replace(d.fin_magnet, radius=float(v[col["fin_magnet.radius"]]))
-        an = analyse(d.replace(magnets=tuple(mags), fin_magnet=fm).model())
+        an = analyse(_three_shape_build(d, col, v).model())
         assert (an.center is not None) == (r.outputs["has_center"][j] == 1)
         if an.center is None:
             continue
@@ -289,12 +295,7 @@ def test_amplitude_build_by_build_against_the_orbit_by_hand(paper: Design) -> No
     checked = 0
     for j in range(8):
         v = r.inputs[j]
-        mags = list(d.magnets)
-        for i, side in ((d.left_index, "left"), (d.right_index, "right")):
-            mags[i] = dataclasses.replace(mags[i], radius=float(v[col["magnets.radius." + side]]),
-                                          length=float(v[col["magnets.length." + side]]))
-        fm = dataclasses.replace(d.fin_magnet, radius=float(v[col["fin_magnet.radius"]]))
-        b = d.replace(magnets=tuple(mags), fin_magnet=fm)
+        b = _three_shape_build(d, col, v)
         m = b.model()
         if not math.isfinite(r.outputs["frequency_hz"][j]):
             continue

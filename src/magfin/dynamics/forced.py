@@ -213,7 +213,9 @@ class _Shooter:
         self.pack = None
         if compiled is not False:  # the compiled DOP853 where it integrates the model
             from magfin.integrate.shooting import forced_pack
+            from magfin.integrate.shooting import period as compiled_period
 
+            self.compiled_period = compiled_period
             self.pack = forced_pack(model)
             if compiled and self.pack is None:
                 raise MagfinError("model", model.to_dict(), "a power-law model for the "
@@ -235,10 +237,8 @@ class _Shooter:
         margin = 1e-3 * (self.hi - self.lo)
         contact = (self.lo + margin, self.hi - margin)
         if self.pack is not None:
-            from magfin.integrate.shooting import period
-
-            ys, status = period(self.pack, self.u, omega, x0, v0, tau, rtol=RTOL,
-                                atol=self._atol(omega), contact=contact)
+            ys, status = self.compiled_period(self.pack, self.u, omega, x0, v0, tau, rtol=RTOL,
+                                              atol=self._atol(omega), contact=contact)
         else:
             ys, status = scipy_period(self.jac, self.u, omega, x0, v0, tau, rtol=RTOL,
                                       atol=self._atol(omega), contact=contact)

@@ -42,6 +42,8 @@ from typing import Any
 
 import numpy as np
 
+from magfin.core.kernel_cache import sources_digest
+
 _PACKAGE = Path(__file__).resolve().parents[1]  # src/magfin
 
 #: The files the compiled module is built from (relative to the package): the kernel, every
@@ -99,10 +101,7 @@ def stamp() -> str:
         sha256 of :data:`SOURCES`' bytes, :data:`SIGNATURE`, :data:`TARGET_CPU`, numpy's
         version, the interpreter's cache tag and :func:`_cpu`, its first 16 hex digits.
     """
-    h = hashlib.sha256()
-    for rel in SOURCES:
-        h.update(rel.encode())
-        h.update((_PACKAGE / rel).read_bytes())
+    h = hashlib.sha256(sources_digest(_PACKAGE, SOURCES).encode())
     for part in (SIGNATURE, TARGET_CPU, np.__version__, str(sys.implementation.cache_tag),
                  _cpu()):
         h.update(part.encode())
@@ -138,7 +137,7 @@ def serial_kernel(folder: Path | None = None) -> Callable[..., None] | None:
     Returns
     -------
     callable or None
-        ``kernel(x0, v0, p, cs, xs, grid, S, gx, gv, bounds)``, the arguments of
+        ``kernel(x0, v0, te, p, cs, xs, grid, S, gx, gv, bounds)``, the arguments of
         :func:`magfin.integrate.batch_kernel.kernel_serial` (C-contiguous float64 arrays,
         int64 bounds); loaded once per process and folder.
     """
@@ -245,7 +244,8 @@ def call_serial(kernel: Callable[..., None], *arrays: Any) -> None:
     kernel : callable
         From :func:`serial_kernel`.
     *arrays : ndarray
-        x0, v0, p, cs, xs, grid (float64), S, gx, gv (outputs, float64, C-contiguous), bounds.
+        x0, v0, te, p, cs, xs, grid (float64), S, gx, gv (outputs, float64, C-contiguous),
+        bounds.
     """
     *inputs, S, gx, gv, bounds = arrays
     kernel(*(np.ascontiguousarray(a, dtype=np.float64) for a in inputs), S, gx, gv,

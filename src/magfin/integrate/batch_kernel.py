@@ -55,49 +55,33 @@ from magfin.integrate.dop853_step import (
     potential,
     stage_state,
 )
-from magfin.integrate.kernel_layout import BLOCK, chunk_bounds  # noqa: F401  (re-exported)
-from magfin.integrate.numba_blas import preload_cython_blas
-
-# the record's layout is the kernel's: its users read it here (bk.S_X, bk.P_K, ...)
-from magfin.integrate.trajectory_record import (  # noqa: F401
-    N_PARAMS,
+from magfin.integrate.kernel_layout import (
+    BLOCK,
     N_SUMMARY,
     P_ALPHA,
     P_ATOL_V,
     P_ATOL_X,
     P_DRAG,
-    P_ESC_HI,
-    P_ESC_LO,
     P_GAMMA,
-    P_HI,
     P_K,
-    P_LO,
     P_MAX_STEP,
     P_MAX_STEPS,
     P_ORBIT,
     P_RTOL,
-    P_TEND,
     P_XREF,
-    S_CONTACT_T,
-    S_CONTACT_X,
-    S_CROSS_FIRST,
     S_CROSS_LAST,
     S_CROSS_N,
     S_ENERGY_DRIFT,
-    S_ESCAPE_T,
-    S_GRID_INDEX,
     S_NFEV,
     S_REJECTED,
     S_STATUS,
     S_STEPS,
-    S_T,
     S_V,
     S_X,
-    S_XMAX,
-    S_XMIN,
-    STATUS_CONTACT,
     STATUS_FAILED,
-    STATUS_FINISHED,
+)
+from magfin.integrate.numba_blas import preload_cython_blas
+from magfin.integrate.trajectory_record import (
     needs_dense,
     record,
     record_plain,

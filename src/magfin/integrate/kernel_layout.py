@@ -1,10 +1,10 @@
 """The batch kernel's array layout, without numba: the columns of a trajectory's summary row, the
 entries of the shared parameter vector, the lock-step block and the chunk boundaries.
 
-The compiled modules (:mod:`magfin.integrate.trajectory_record`,
-:mod:`magfin.integrate.batch_kernel`) re-export these names; :mod:`magfin.integrate.batch` reads
-them here, so that a run on the ahead-of-time compiled kernel (:mod:`magfin.integrate.aot`)
-never imports numba.
+Every module reads them here: the compiled ones (:mod:`magfin.integrate.trajectory_record`,
+:mod:`magfin.integrate.batch_kernel`, :mod:`magfin.integrate.numpy_steps`) and
+:mod:`magfin.integrate.batch`, so that a run on the ahead-of-time compiled kernel
+(:mod:`magfin.integrate.aot`) never imports numba.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ from magfin.integrate.dop853_step import (
     new_state,
     stage_state,
 )
-from magfin.integrate.trajectory_record import (
+from magfin.integrate.kernel_layout import (
     P_ATOL_V,
     P_ATOL_X,
     P_MAX_STEP,
@@ -33,9 +33,8 @@ from magfin.integrate.trajectory_record import (
     S_STATUS,
     S_STEPS,
     STATUS_FAILED,
-    record,
-    start_row,
 )
+from magfin.integrate.trajectory_record import record, start_row
 
 
 @jit()

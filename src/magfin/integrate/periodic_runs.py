@@ -77,12 +77,12 @@ def periodic_summaries(run: Runner, x0: FloatArray, v0: FloatArray, t_end: float
         rest = t_end - t2
         whole = np.floor(rest / period)
         tau = rest - whole * period
-        go = tau > 0.0
+        go = tau > 0.0  # else t_end is a crossing: the first run's end is the answer
         rows = cyc[go]
-        second = p.copy()
-        second[kl.P_ORBIT] = 0.0
-        second[kl.P_STOP_CROSS] = 0.0
         if rows.size:
+            second = p.copy()
+            second[kl.P_ORBIT] = 0.0
+            second[kl.P_STOP_CROSS] = 0.0
             B = run(np.ascontiguousarray(S[rows, kl.S_X]), np.ascontiguousarray(S[rows, kl.S_V]),
                     np.ascontiguousarray(tau[go]), second)
             offset = t2[go] + whole[go] * period[go]
@@ -96,8 +96,6 @@ def periodic_summaries(run: Runner, x0: FloatArray, v0: FloatArray, t_end: float
                                               S[rows, kl.S_ESCAPE_T])
             for col in (kl.S_ENERGY_DRIFT, kl.S_STEPS, kl.S_REJECTED, kl.S_NFEV):
                 S[rows, col] += B[:, col]
-        else:
-            S[cyc, kl.S_T] = t_end
         S[cyc[~go], kl.S_T] = t2[~go] + whole[~go] * period[~go]
         # the crossings at t_1 + i T up to t_end, the last of them at t_1 + (1 + whole) T
         S[cyc, kl.S_CROSS_N] = 2.0 + whole

@@ -48,10 +48,9 @@ def forced_pack(model: Model) -> FloatArray | None:
     """
     from magfin.integrate.closed_loop import qualifies
 
-    pack = acceleration_pack(model)
-    if pack is None or not qualifies(model):
+    if not qualifies(model):  # a power-law model of terms the kernel knows: a pack
         return None
-    return np.array(pack, dtype=np.float64)
+    return np.array(acceleration_pack(model), dtype=np.float64)
 
 
 def period(pack: FloatArray, drive: float, omega: float, x0: float, v0: float, tau: FloatArray,

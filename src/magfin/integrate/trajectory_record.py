@@ -1,6 +1,6 @@
-"""One trajectory's record in the batch kernel: the layout of its summary row and of the shared
-parameter vector (defined, without numba, in :mod:`magfin.integrate.kernel_layout` and re-exported
-here), and the compiled functions that start a row and update it after each accepted step
+"""One trajectory's record in the batch kernel (its summary row and the shared parameter vector
+are laid out in :mod:`magfin.integrate.kernel_layout`): the compiled functions that start a row
+and update it after each accepted step
 (extremes, energy drift, crossings of the reference position, contact, escape, the dense output
 at the user's grid times).
 """
@@ -11,36 +11,21 @@ import numpy as np
 
 from magfin.core.jit import jit
 from magfin.integrate.dop853_step import dense_eval, locate
-from magfin.integrate.kernel_layout import (  # noqa: F401
-    N_PARAMS,
-    N_SUMMARY,
-    P_ALPHA,
-    P_ATOL_V,
-    P_ATOL_X,
-    P_DRAG,
+from magfin.integrate.kernel_layout import (
     P_ESC_HI,
     P_ESC_LO,
-    P_GAMMA,
     P_HI,
-    P_K,
     P_LO,
-    P_MAX_STEP,
-    P_MAX_STEPS,
     P_ORBIT,
-    P_RTOL,
     P_STOP_CROSS,
-    P_TEND,
     P_XREF,
     S_CONTACT_T,
     S_CONTACT_X,
     S_CROSS_FIRST,
     S_CROSS_LAST,
     S_CROSS_N,
-    S_ENERGY_DRIFT,
     S_ESCAPE_T,
     S_GRID_INDEX,
-    S_NFEV,
-    S_REJECTED,
     S_STATUS,
     S_STEPS,
     S_T,
@@ -49,8 +34,6 @@ from magfin.integrate.kernel_layout import (  # noqa: F401
     S_XMAX,
     S_XMIN,
     STATUS_CONTACT,
-    STATUS_FAILED,
-    STATUS_FINISHED,
 )
 
 

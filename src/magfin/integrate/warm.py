@@ -3,8 +3,9 @@ step runs ``python -m magfin.integrate.warm``): no later run pays the JIT compil
 script, it also compiles the serial batch kernel ahead of time (:func:`build_aot`), so that a
 small sweep does not import numba at all.
 
-numba caches a kernel next to its source file and keys it by that file's modification time, so
-the cache stays valid until magfin's files change (a new checkout or an edit recompiles once).
+numba caches a kernel next to its source file and keys it by that file's modification time;
+:mod:`magfin.core.kernel_cache` drops the whole cache when any kernel source changes, so the
+cache stays valid until those files change (a new checkout or an edit recompiles once).
 The ahead-of-time module is keyed by a hash of its sources (:func:`magfin.integrate.aot.stamp`):
 after an edit, runs use the JIT kernel until this script builds it again.
 """
