@@ -20,8 +20,9 @@ $(STAMP): pyproject.toml $(LOCK)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -c $(LOCK) -e '.[dev]'
-	@# compile numba's kernels into its cache, the serial batch kernel ahead of time (a small
-	@# sweep then never imports numba; without a C compiler runs use the JIT), and magfin's
+	@# compile numba's kernels into its cache, the serial batch kernel and the closed loop ahead
+	@# of time (a small sweep or reproduce then never imports numba; without a C compiler runs
+	@# use the JIT), and magfin's
 	@# modules to bytecode, now: no run pays the JIT, nor (where PYTHONDONTWRITEBYTECODE is
 	@# set) compiling magfin's sources
 	$(BIN)/python -m magfin.integrate.warm

@@ -1,9 +1,10 @@
-"""The serial batch kernel compiled ahead of time (magfin.integrate.aot): the same summaries as
-the JIT kernel, a fallback to the JIT when its stamp is stale, and a small sweep that never
-imports numba.
+"""The serial batch kernel and the closed loop compiled ahead of time (magfin.integrate.aot): the
+same summaries and runs as the JIT kernels, a fallback to the JIT when its stamp is stale, and a
+small sweep and a closed loop that never import numba.
 
 The comparison is against a second compilation of the same code: both are numba's lowering of
-:func:`magfin.integrate.batch_kernel._kernel_serial` to LLVM, optimised for the same CPU without
+:func:`magfin.integrate.batch_kernel._kernel_serial` (and of
+:func:`magfin.integrate.closed_loop_kernel.solve`) to LLVM, optimised for the same CPU without
 fast-math flags (which alone would let LLVM reassociate or contract floating-point operations),
 so the two must agree bit for bit; the JIT kernel's own accuracy is checked against scipy's
 DOP853 in tests/test_batch.py.
@@ -23,7 +24,12 @@ from typing import Any
 import numpy as np
 import pytest
 
+from magfin.control.controllers import CONTROLLER_NAMES, build_controller
+from magfin.control.loop import run_control
+from magfin.control.reference import natural_reference
+from magfin.design import Design
 from magfin.design.files import load_design, paper_design
+from magfin.dynamics.equilibria import analyse
 from magfin.dynamics.simulate import DEFAULT_CONTACT
 from magfin.integrate import aot
 from magfin.integrate.batch import BatchResult, integrate_batch
@@ -178,7 +184,7 @@ def test_sources_hold_every_compiled_function_the_kernel_calls() -> None:
     # the stamp must change with any file numba compiles into the module: every magfin module
     # that defines a numba dispatcher, once the kernel is imported in a fresh process
     script = ("import sys, numba\n"
-              "import magfin.integrate.batch_kernel\n"
+              "import magfin.integrate.batch_kernel, magfin.integrate.closed_loop_kernel\n"
               "from numba.core.dispatcher import Dispatcher\n"
               "for name, m in list(sys.modules.items()):\n"
               "    if name.startswith('magfin.') and any(isinstance(v, Dispatcher)\n"
@@ -189,6 +195,80 @@ def test_sources_hold_every_compiled_function_the_kernel_calls() -> None:
     files = {Path(p).resolve().relative_to(aot._PACKAGE).as_posix()
              for p in done.stdout.split()}
     assert "integrate/batch_kernel.py" in files and "integrate/dop853_block.py" in files
+    assert "integrate/closed_loop_kernel.py" in files
+    assert "integrate/closed_loop_law_kernels.py" in files
     assert files <= set(aot.SOURCES)
-    assert "integrate/kernel_layout.py" in aot.SOURCES  # the globals the kernel reads
+    # the globals the kernels read: the batch layout, the law codes and status codes
+    assert {"integrate/kernel_layout.py", "integrate/closed_loop_laws.py"} <= set(aot.SOURCES)
+
+
+def _control_run(design: Design, name: str) -> Any:
+    """A closed loop on the compiled kernel: ``name`` tracking a natural orbit of ``design``
+    (2 mm, or 0.6 of its reach), 4 periods (the bias start 10, its ramp)."""
+    model = design.model()
+    an = analyse(model.replace(gamma=0.0))
+    amplitude = min(2e-3, 0.6 * an.amplitude_limits[1])
+    x0 = an.center.x if name == "bias-start" else an.center.x + 0.5 * amplitude
+    ref = natural_reference(model, amplitude, x0, 0.0, contact_distance=design.contact,
+                            analysis=an)
+    ctl, _ = build_controller(name, model, ref, analysis=an)
+    periods, last = (10.0, 1) if name == "bias-start" else (4.0, 2)
+    return run_control(model, ctl, ref, x0, mass=design.mass, periods=periods,
+                       last_periods=last, contact_distance=design.contact)
+
+
+CONTROL_DESIGNS: dict[str, Callable[[], Design]] = {
+    "paper": lambda: paper_design().override(damping_ratio=0.2),
+    "pet_fin": lambda: load_design(EXAMPLES / "pet_fin.toml"),
+    # the right magnet at 11.5 mm and a bias: a lopsided well, off-centre orbit
+    "lopsided": lambda: paper_design().override(x2=0.0115, damping_ratio=0.1, bias=2e-10),
+}
+
+
+@pytest.mark.parametrize("name", CONTROLLER_NAMES)
+@pytest.mark.parametrize("design", list(CONTROL_DESIGNS))
+def test_aot_closed_loop_is_the_jit_one(design: str, name: str, aot_folder: Path,
+                                        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # every law (its code and parameter layout) through both compilations: the same run to the
+    # bit (the module holds the same lowering; the scipy path's agreement with the kernel is
+    # tests/test_closed_loop_kernel.py's)
+    seen: list[int] = []
+    original = aot.closed_loop_kernel
+
+    def spy(folder: Path | None = None) -> Any:
+        kernel = original(folder)
+        seen.append(kernel is not None)
+        return kernel
+
+    monkeypatch.setattr(aot, "closed_loop_kernel", spy)
+    monkeypatch.setattr(aot, "FOLDER", aot_folder)
+    compiled = _control_run(CONTROL_DESIGNS[design](), name)
+    assert seen and all(seen)  # it ran on the module
+    monkeypatch.setattr(aot, "FOLDER", tmp_path)  # no module there: the JIT kernel
+    jit = _control_run(CONTROL_DESIGNS[design](), name)
+    assert not seen[-1]
+    for field in ("t", "x", "v", "states", "F_c"):
+        np.testing.assert_array_equal(getattr(compiled, field), getattr(jit, field), field)
+    assert compiled.events == jit.events
+
+
+_CONTROL = ("import json, sys\n"
+            "from pathlib import Path\n"
+            "from magfin.integrate import aot\n"
+            "aot.FOLDER = Path(sys.argv[1])\n"
+            "from magfin.design.files import paper_design\n"
+            "from magfin.studies.controller_comparison import compare_controllers\n"
+            "table = compare_controllers(paper_design(), 2e-3, (0.1,), (0.5,), periods=4.0)\n"
+            "print(json.dumps({'numba': 'numba' in sys.modules, 'llvmlite': 'llvmlite' in "
+            "sys.modules, 'rows': len(table.rows)}))\n")
+
+
+def test_a_closed_loop_does_not_import_numba(aot_folder: Path) -> None:
+    # the controllers compared (every law on the compiled loop) in a fresh process: the module
+    # serves them all, numba is never imported (the install's module, or one built here)
+    done = subprocess.run([sys.executable, "-c", _CONTROL, str(aot_folder)], capture_output=True,
+                          text=True, timeout=600, check=True)
+    result = json.loads(done.stdout)
+    assert result["rows"] > 0
+    assert not result["numba"] and not result["llvmlite"]
 

@@ -28,8 +28,9 @@ from magfin.design import Design
 from magfin.design.files import load_design, paper_design
 from magfin.dynamics.equilibria import analyse
 from magfin.dynamics.simulate import IntegrationError
-from magfin.integrate import closed_loop
-from magfin.integrate.closed_loop_laws import law_output
+from magfin.integrate import closed_loop, closed_loop_kernel
+from magfin.integrate.closed_loop_law_kernels import law_output
+from magfin.integrate.closed_loop_laws import acceleration_pack
 from magfin.physics.contact import contact_positions
 from magfin.studies.controller_comparison import compare_controllers
 
@@ -72,7 +73,7 @@ def _states(run: Any) -> np.ndarray:
 
 def test_nodes_are_scipys() -> None:
     # the laws depend on time: each stage at t + c_s h, with scipy's nodes
-    assert np.array_equal(closed_loop.C, dop853_coefficients.C)
+    assert np.array_equal(closed_loop_kernel.C, dop853_coefficients.C)
 
 
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)
@@ -271,7 +272,7 @@ def test_warm_compiles_the_one_signature() -> None:
     # warm() runs the kernel once with the argument types of every run; the cache then serves
     # it (CPU seconds, > 0)
     assert closed_loop.warm() >= 0.0
-    assert len(closed_loop.solve.signatures) == 1
+    assert len(closed_loop_kernel.solve.signatures) == 1
 
 
 @pytest.mark.parametrize("name", list(DESIGNS))
@@ -279,11 +280,11 @@ def test_acceleration_jacobian_is_the_models(name: str) -> None:
     # the forced shooting's variational equations: the pack's analytic da/dx, da/dv against
     # the model's plain-float jacobian (same formula, another code) and central differences
     # of the pack's own a(x, v) (step 1e-6 of the well: truncation ~1e-12 relative)
-    from magfin.integrate.closed_loop_laws import acceleration, acceleration_jacobian
+    from magfin.integrate.closed_loop_law_kernels import acceleration, acceleration_jacobian
     from magfin.physics.scalar_rhs import scalar_acceleration_jacobian
 
     m = DESIGNS[name]().model()
-    p = np.array(closed_loop.acceleration_pack(m), dtype=np.float64)
+    p = np.array(acceleration_pack(m), dtype=np.float64)
     ref = scalar_acceleration_jacobian(m)
     lo, hi = m.domain
     h = 1e-6 * (hi - lo)

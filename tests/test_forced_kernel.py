@@ -21,7 +21,7 @@ from magfin.dynamics import forced
 from magfin.dynamics.equilibria import analyse
 from magfin.dynamics.forced import Drive, frequency_response, linear_response, periodic_orbit
 from magfin.dynamics.turning_points import quintic_extremum
-from magfin.integrate import closed_loop
+from magfin.integrate import aot, closed_loop, closed_loop_kernel
 from magfin.physics.model import Model, acceleration, force_derivative
 
 PET = Path(__file__).resolve().parents[1] / "examples" / "pet_fin.toml"
@@ -205,12 +205,14 @@ def test_quintic_extremum() -> None:
 
 def test_shooting_needs_no_new_compile() -> None:
     # the install step's warm-up compiles the closed loop's one signature; the shooting calls
-    # it with the same argument types, so no JIT happens on a user's path
+    # it with the same argument types, so no JIT happens on a user's path (where the install's
+    # ahead-of-time module is missing; tests/test_aot.py runs it on that module)
     closed_loop.warm()
-    before = list(closed_loop.solve.signatures)
+    before = list(closed_loop_kernel.solve.signatures)
     m = paper_design(damping_ratio=0.05).model()
-    periodic_orbit(m, _drive(paper_design(damping_ratio=0.05), 0.3)[0], 2.0)
-    assert list(closed_loop.solve.signatures) == before
+    with aot.jit_only():
+        periodic_orbit(m, _drive(paper_design(damping_ratio=0.05), 0.3)[0], 2.0)
+    assert list(closed_loop_kernel.solve.signatures) == before
     assert len(before) == 1
 
 

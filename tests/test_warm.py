@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from magfin.integrate import aot, batch_kernel, closed_loop
+from magfin.integrate import aot, batch_kernel, closed_loop_kernel
 from magfin.integrate.warm import build_aot, warm
 
 
@@ -18,7 +18,7 @@ def test_warm_compiles_the_kernels_runs_use() -> None:
     # each dispatcher now holds a compiled specialisation (from the cache or just compiled):
     # the closed loop's one signature and both batch drivers (the serial one too when the
     # install's ahead-of-time module is there: warm's runs ask for the JIT's)
-    for dispatcher in (closed_loop.solve, batch_kernel.kernel_serial,
+    for dispatcher in (closed_loop_kernel.solve, batch_kernel.kernel_serial,
                        batch_kernel.kernel_parallel):
         assert len(dispatcher.signatures) >= 1, dispatcher
 
@@ -30,6 +30,6 @@ def test_build_aot_says_why_it_did_not_build(monkeypatch: pytest.MonkeyPatch) ->
 
     monkeypatch.setattr(aot, "build", no_pycc)
     line = build_aot()
-    assert line.startswith("batch kernel ahead of time: not built (ImportError: No module")
-    assert line.endswith("runs use the JIT kernel")
+    assert line.startswith("kernels ahead of time: not built (ImportError: No module")
+    assert line.endswith("runs use the JIT kernels")
 

@@ -22,8 +22,9 @@ from pathlib import Path
 #: Files (relative to the package) compiled into numba's cached kernels: those that define
 #: jitted functions and those whose module-level constants the kernels read.
 #: ``tests/test_kernel_cache.py`` checks that every module importing ``magfin.core.jit`` is here.
-KERNEL_SOURCES = ("core/jit.py", "integrate/batch_kernel.py", "integrate/closed_loop.py",
-                  "integrate/closed_loop_laws.py", "integrate/dop853_block.py",
+KERNEL_SOURCES = ("core/jit.py", "integrate/batch_kernel.py", "integrate/closed_loop_kernel.py",
+                  "integrate/closed_loop_law_kernels.py", "integrate/closed_loop_laws.py",
+                  "integrate/dop853_block.py",
                   "integrate/dop853_step.py", "integrate/dop853_tableau.py",
                   "integrate/kernel_layout.py", "integrate/numpy_steps.py",
                   "integrate/trajectory_record.py")

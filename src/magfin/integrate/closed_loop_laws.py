@@ -1,12 +1,13 @@
-"""The control laws of :mod:`magfin.control` as the compiled closed loop evaluates them: an
-integer code and a flat float parameter vector (:class:`KernelLaw`), and :func:`law_output`, the
-law's output and state derivative at one state (numba).
+"""The control laws of :mod:`magfin.control` as the compiled closed loop reads them: an integer
+code and a flat float parameter vector (:class:`KernelLaw`), built without numba.
 
-Each law here computes what the law's own ``scalar_law()`` (or, for the laws without one,
-``output`` and ``state_derivative`` at one state) computes, term by term in the same order, so
-that the compiled loop and the scipy loop of :func:`magfin.control.loop.closed_loop_rhs` differ by
-rounding only. The builders (:func:`pid_law`, ...) take the laws' parameters (SI, per unit mass);
-the controllers' ``kernel_law()`` methods call them. Layouts (``p`` the vector):
+:mod:`magfin.integrate.closed_loop_law_kernels` evaluates them (numba) and
+:mod:`magfin.integrate.closed_loop_kernel` integrates them; this module is all a caller
+imports, so that a process whose closed loop runs on the ahead-of-time module
+(:mod:`magfin.integrate.aot`) never imports numba.
+
+The builders (:func:`pid_law`, ...) take the laws' parameters (SI, per unit mass); the
+controllers' ``kernel_law()`` methods call them. Layouts (``p`` the vector):
 
 =========== ==============================================================================
 law         p
@@ -36,7 +37,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from magfin.core.jit import jit
 from magfin.physics.forcelaw import PowerLaw
 from magfin.physics.model import Model
 
@@ -45,14 +45,18 @@ FloatArray = NDArray[np.float64]
 #: The law codes.
 PID, FEEDFORWARD, ENERGY, LINEARIZING, AFO, BIAS_START, FORCED = 1, 2, 3, 4, 5, 6, 7
 
+#: Status codes of the kernel's run: the end reached, a contact, a step below scipy's smallest,
+#: the step budget spent.
+FINISHED, CONTACT, TOO_SMALL, BUDGET = 0, 1, -1, -2
+
 #: Internal states of each law (bias-start's hold law, the energy law, has none).
 N_STATES = {PID: 1, FEEDFORWARD: 1, ENERGY: 0, LINEARIZING: 0, AFO: 3, BIAS_START: 1,
             FORCED: 6}
 
-_PID_N = 7  # length of the pid block (the feedforward's model pack follows it)
-_ENERGY_N = 7
-_LIN_N = 6
-_BIAS_N = 9
+PID_N = 7  # length of the pid block (the feedforward's model pack follows it)
+ENERGY_N = 7
+LIN_N = 6
+BIAS_N = 9
 
 
 @dataclass(frozen=True)
@@ -305,152 +309,5 @@ def bias_start_law(model: Model, unbiased: Model, bias: float, ramp_time: float,
     xr = model.positions[model.right_index]
     head = [bias, ramp_time, release_time, 0.0 if release_energy is None else release_energy,
             0.0 if release_energy is None else 1.0, xl, xr, model.alpha]
-    offset = 0.0 if hold is None else float(_BIAS_N + len(pot))
+    offset = 0.0 if hold is None else float(BIAS_N + len(pot))
     return _law(BIAS_START, [*head, offset, *pot, *(hold or [])])
-
-
-# ------------------------------------------------------------------ compiled evaluation
-
-
-@jit()
-def acceleration(p: FloatArray, o: int, x: float, v: float) -> float:
-    """a(x, v) (m s^-2) of the acceleration pack at ``p[o:]``, in scalar_acceleration's order."""
-    n = int(p[o + 4])
-    alpha = p[o + 3]
-    f = -p[o] * x
-    for i in range(n):
-        d = x - p[o + 5 + n + i]
-        f -= p[o + 5 + i] * math.copysign(abs(d) ** -alpha, d)
-    f -= p[o + 1] * v
-    drag = p[o + 2]
-    return f - drag * abs(v) * v if drag != 0.0 else f
-
-
-@jit()
-def acceleration_jacobian(p: FloatArray, o: int, x: float, v: float) -> tuple[float, float]:
-    """(da/dx (s^-2), da/dv (s^-1)) of the acceleration pack at ``p[o:]``: da/dx = -k + sum_i
-    alpha c_i |d_i|^-(alpha+1) (d_i = x - x_i), da/dv = -gamma - 2 drag |v|, as
-    :func:`magfin.physics.scalar_rhs.scalar_acceleration_jacobian`."""
-    n = int(p[o + 4])
-    alpha = p[o + 3]
-    dx = -p[o]
-    for i in range(n):
-        dx += alpha * p[o + 5 + i] * abs(x - p[o + 5 + n + i]) ** (-alpha - 1.0)
-    return dx, -p[o + 1] - 2.0 * p[o + 2] * abs(v)
-
-
-@jit()
-def _forced(p: FloatArray, t: float, x: float, v: float, z: FloatArray,
-            dz: FloatArray) -> float:
-    """The drive U cos(omega t) in the phase t = omega t_real of the state (x, w = v / omega),
-    the plant ``p[2:]`` scaled to it, and its variational equations (z: the monodromy columns
-    d(x, w)/dx0 and d(x, w)/dv0, then (dx/domega, (dv/domega)/omega);
-    :mod:`magfin.integrate.shooting`)."""
-    u = p[0] * math.cos(t)
-    gx, gw = acceleration_jacobian(p, 2, x, v)
-    dz[0] = z[1]
-    dz[1] = gx * z[0] + gw * z[1]
-    dz[2] = z[3]
-    dz[3] = gx * z[2] + gw * z[3]
-    dz[4] = z[5] - v * p[1]
-    dz[5] = gx * z[4] + gw * z[5] - (acceleration(p, 2, x, v) + u) * p[1]
-    return u
-
-
-@jit()
-def potential(p: FloatArray, o: int, x: float) -> float:
-    """V(x) (J/kg) of the potential pack at ``p[o:]``, in scalar_potential's order."""
-    n = int(p[o + 2])
-    e = p[o + 1]
-    out = 0.5 * p[o] * x * x
-    for i in range(n):
-        out += -p[o + 3 + i] * abs(x - p[o + 3 + n + i]) ** e - p[o + 3 + 2 * n + i]
-    return out
-
-
-@jit()
-def _clip(u: float, lim: float) -> float:
-    return min(max(u, -lim), lim)
-
-
-@jit()
-def _energy(p: FloatArray, o: int, x: float, v: float) -> float:
-    gain = p[o] * (p[o + 1] - (0.5 * v * v + potential(p, o + _ENERGY_N, x))) / p[o + 2]
-    damp = p[o + 5] + p[o + 6] * abs(v) if p[o + 4] != 0.0 else 0.0
-    return _clip((damp + gain) * v, p[o + 3])
-
-
-@jit()
-def _pid(p: FloatArray, t: float, x: float, v: float, z: FloatArray,
-         dz: FloatArray) -> float:
-    center, amplitude, omega = p[0], p[1], p[2]
-    s = omega * t + p[3]
-    e = center + amplitude * math.cos(s) - x
-    dz[0] = e
-    return p[4] * e + p[6] * (-amplitude * omega * math.sin(s) - v) + p[5] * z[0]
-
-
-@jit()
-def _septic(tau: float) -> float:
-    return tau ** 4.0 * (35.0 - 84.0 * tau + 70.0 * tau ** 2.0 - 20.0 * tau ** 3.0)
-
-
-@jit()
-def _bias_start(p: FloatArray, t: float, x: float, v: float, z: FloatArray,
-                dz: FloatArray) -> float:
-    b, t_ramp, t_rel, alpha = p[0], p[1], p[2], p[7]
-    s = min(max(z[0], 0.0), 1.0)
-    ramp = b * _septic(min(max(t / t_ramp, 0.0), 1.0))
-    bias = ramp * (abs(x - p[5]) ** -alpha + abs(x - p[6]) ** -alpha)
-    u = (1.0 - s) * bias
-    hold = int(p[8])
-    if hold != 0:
-        u = u + s * _energy(p, hold, x, v)
-    if p[4] == 0.0:
-        trig = t >= t_ramp
-    else:
-        trig = 0.5 * v * v + potential(p, _BIAS_N, x) + 0.5 * t_rel * bias * v >= p[3]
-    going = (trig or z[0] > 0) and z[0] < 1
-    dz[0] = 1.0 / t_rel if going else 0.0
-    return u
-
-
-@jit()
-def law_output(code: int, p: FloatArray, t: float, x: float, v: float, z: FloatArray,
-               dz: FloatArray) -> float:
-    """The law's control acceleration (m s^-2) at time t (s), x (m), v (m/s) and internal states
-    ``z``; writes dz/dt into ``dz``."""
-    if code == PID:
-        return _pid(p, t, x, v, z, dz)
-    if code == FEEDFORWARD:
-        center, amplitude, omega = p[0], p[1], p[2]
-        s = omega * t + p[3]
-        xd = center + amplitude * math.cos(s)
-        vd = -amplitude * omega * math.sin(s)
-        u = _pid(p, t, x, v, z, dz)
-        return (-omega ** 2 * (xd - center) - acceleration(p, _PID_N, xd, vd)) + u
-    if code == ENERGY:
-        return _energy(p, 0, x, v)
-    if code == LINEARIZING:
-        center, amplitude, omega = p[0], p[1], p[2]
-        s = omega * t + p[3]
-        xd = center + amplitude * math.cos(s)
-        vd = -amplitude * omega * math.sin(s)
-        return (-acceleration(p, _LIN_N, x, v) + -omega ** 2 * (xd - center)
-                + p[4] * (xd - x) + p[5] * (vd - v))
-    if code == AFO:
-        center, amplitude, k_a, k_h, coupling = p[0], p[1], p[2], p[3], p[4]
-        phi, omega_h, h = z[0], z[1], z[2]
-        err = amplitude - math.sqrt((x - center) ** 2 + (v / omega_h) ** 2)
-        u = _clip(-(k_a * err + h) * math.sin(phi), p[5])
-        pull = coupling * (x - center) / amplitude * math.sin(phi)
-        weight = math.cos(phi) ** p[6] / p[7]
-        dz[0] = omega_h - pull
-        dz[1] = -pull
-        dz[2] = k_h * weight * err
-        return u
-    if code == BIAS_START:
-        return _bias_start(p, t, x, v, z, dz)
-    if code == FORCED:
-        return _forced(p, t, x, v, z, dz)
-    return math.nan

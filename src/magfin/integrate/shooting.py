@@ -1,5 +1,5 @@
 """One drive period of the forced fin with its variational equations, on the compiled closed
-loop (:func:`magfin.integrate.closed_loop.solve` with the law
+loop (:func:`magfin.integrate.closed_loop_kernel.solve` with the law
 :data:`~magfin.integrate.closed_loop_laws.FORCED`): the shooting of
 :mod:`magfin.dynamics.forced` for the models :func:`magfin.integrate.closed_loop.qualifies`
 accepts.
@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from magfin.integrate.closed_loop import solve
+from magfin.integrate.closed_loop import qualifies, solver
 from magfin.integrate.closed_loop_laws import FORCED, acceleration_pack
 from magfin.physics.model import Model
 
@@ -46,8 +46,6 @@ def forced_pack(model: Model) -> FloatArray | None:
     ndarray or None
         k (s^-2), gamma (s^-1), drag (1/m), alpha, n, the c_i (m^(alpha+1) s^-2), the x_i (m).
     """
-    from magfin.integrate.closed_loop import qualifies
-
     if not qualifies(model):  # a power-law model of terms the kernel knows: a pack
         return None
     return np.array(acceleration_pack(model), dtype=np.float64)
@@ -83,7 +81,7 @@ def period(pack: FloatArray, drive: float, omega: float, x0: float, v0: float, t
     samples : ndarray, shape (8, k)
         The 8 components (units as ``atol``) at the first k phases reached.
     status : int
-        :data:`magfin.integrate.closed_loop.FINISHED` (0) when the period was completed, else
+        :data:`magfin.integrate.closed_loop_laws.FINISHED` (0) when the period was completed, else
         the kernel's stop (a contact, a step below the smallest or NaN, the budget of 1e6
         evaluations).
     """
@@ -96,7 +94,7 @@ def period(pack: FloatArray, drive: float, omega: float, x0: float, v0: float, t
     scale = np.tile([1.0, 1.0 / omega], 4)
     y0 = np.array([x0, v0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0]) * scale
     # a budget of 1e6 evaluations (a period takes 300-2,000 here) only stops a runaway
-    ys, k, status, *_ = solve(y0, np.ascontiguousarray(tau, dtype=np.float64), 2 * math.pi,
-                              float(rtol), np.ascontiguousarray(atol * scale), plant, FORCED,
-                              lp, float(contact[0]), float(contact[1]), 1e6)
+    ys, k, status, *_ = solver()(y0, np.ascontiguousarray(tau, dtype=np.float64), 2 * math.pi,
+                                 float(rtol), np.ascontiguousarray(atol * scale, dtype=np.float64),
+                                 plant, FORCED, lp, float(contact[0]), float(contact[1]), 1e6)
     return ys[:, :k] / scale[:, None], int(status)

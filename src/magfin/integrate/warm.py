@@ -1,7 +1,8 @@
 """Fill numba's cache with every compiled kernel magfin runs, at install (``make``'s set-up
 step runs ``python -m magfin.integrate.warm``): no later run pays the JIT compile. Run as a
-script, it also compiles the serial batch kernel ahead of time (:func:`build_aot`), so that a
-small sweep does not import numba at all.
+script, it also compiles the serial batch kernel and the closed loop ahead of time
+(:func:`build_aot`), so that a small sweep, a controller's run and ``magfin reproduce`` do not
+import numba at all.
 
 numba caches a kernel next to its source file and keys it by that file's modification time;
 :mod:`magfin.core.kernel_cache` drops the whole cache when any kernel source changes, so the
@@ -48,8 +49,9 @@ def warm() -> dict[str, float]:
 
 
 def build_aot() -> str:
-    """Compile the serial batch kernel ahead of time (:func:`magfin.integrate.aot.build`), or
-    say why not: without numba's ``pycc`` or a C compiler, runs use the JIT kernel.
+    """Compile the serial batch kernel and the closed loop ahead of time
+    (:func:`magfin.integrate.aot.build`), or say why not: without numba's ``pycc`` or a C
+    compiler, runs use the JIT kernels.
 
     Returns
     -------
@@ -62,9 +64,9 @@ def build_aot() -> str:
     try:
         path = aot.build()
     except Exception as exc:  # no pycc, no compiler, a read-only folder: the JIT serves
-        return (f"batch kernel ahead of time: not built ({type(exc).__name__}: {exc}); runs "
-                "use the JIT kernel")
-    return (f"batch kernel ahead of time: {path.name} built in "
+        return (f"kernels ahead of time: not built ({type(exc).__name__}: {exc}); runs "
+                "use the JIT kernels")
+    return (f"kernels ahead of time: {path.name} built in "
             f"{time.perf_counter() - start:.1f} s")
 
 
