@@ -116,6 +116,14 @@ def test_mu0_is_scipys() -> None:
     assert mu_0 == MU_0  # magfin's copy must be the same double as scipy's CODATA value
 
 
+def test_standard_gravity_is_scipys() -> None:
+    from scipy.constants import g
+
+    from magfin.core.constants import STANDARD_GRAVITY
+
+    assert g == STANDARD_GRAVITY == 9.80665  # exact by definition (CGPM 1901)
+
+
 # Issue 25: valid designs that were refused. Each is a design a designer would build.
 _MAGNETS = """
 [fin_magnet]

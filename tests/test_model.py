@@ -37,6 +37,30 @@ def test_derivatives_against_finite_differences(model: Model, order: int) -> Non
     np.testing.assert_allclose(force_derivative(m, x, order), num, rtol=1e-6)
 
 
+@pytest.mark.parametrize("order", [0, 1, 2, 3])
+def test_a_float_position_gives_the_arrays_double(model: Model, order: int) -> None:
+    # the scalar path (a float x on a power-law model, plain floats) against the array path on
+    # the same x as a 0-d array (the path a float took before): the same operations in the same
+    # order and libm's pow, so the same double, on the paper's model and on a lopsided,
+    # repelling, biased one of alpha 3.3 with three magnets. (A longer array may differ by an
+    # ulp: numpy's vectorised pow is not libm's.)
+    designs = [model, model.replace(c=(3.1e-9, -1.5e-9, 4e-10), positions=(-0.011, 0.009, 0.02),
+                                    alpha=3.3, bias=2e-10)]
+    for m in designs:
+        assert m.power_terms is not None
+        for x in np.linspace(-4e-3, 4e-3, 33):
+            one = force_derivative(m, float(x), order)
+            assert isinstance(one, np.float64)
+            assert one == force_derivative(m, np.array(x), order), (x, order)
+    # at a magnet, and for NaN, the array path's answers (inf or NaN, numpy's rules)
+    m = designs[1]
+    with np.errstate(divide="ignore", invalid="ignore"):  # numpy's warnings at the pole
+        at = force_derivative(m, 0.009, order)
+        want = force_derivative(m, np.array([0.009]), order)[0]
+        assert np.array_equal(at, want, equal_nan=True) and not np.isfinite(at)
+        assert np.isnan(force_derivative(m, float("nan"), order))
+
+
 def test_det_at_origin_is_tradeoff(model: Model) -> None:
     # paper eq. (tradeoff): Det(0) = k - 8 c/x0^5
     assert determinant(model, 0.0) == pytest.approx(model.k - 8 * model.c[0] / 0.01**5, rel=1e-14)

@@ -5,6 +5,11 @@ anything heavy (kept here so that ``import magfin`` and ``magfin --help`` load n
 #: ``scipy.constants.mu_0``; tests/test_design.py checks they agree).
 MU_0 = 1.25663706127e-6
 
+#: Standard acceleration of gravity g_n (m s^-2), exact by definition (3rd CGPM, 1901; the value
+#: of ``scipy.constants.g``, checked in tests/test_design.py). Kept here so that no module needs
+#: ``scipy.constants``, whose import costs a cold process ~0.08 CPU-s.
+STANDARD_GRAVITY = 9.80665
+
 #: The reference amplitude (m) of the closed loop, which the paper does not state: 2 mm (57 % of
 #: the paper design's saddle distance 3.48 mm), so that the farthest start, 1.25 A = 2.5 mm, stays
 #: inside the well (:data:`magfin.control.reference.DEFAULT_AMPLITUDE`).

@@ -30,9 +30,9 @@ from functools import cache
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.constants import mu_0
 from scipy.special import itj0y0, j0
 
+from magfin.core.constants import MU_0
 from magfin.core.errors import MagfinError, check_finite
 from magfin.hardware.coil_pair import CoilPair
 from magfin.hardware.winding import Winding
@@ -110,7 +110,7 @@ def self_inductance(winding: Winding, *, k_max: float | None = None) -> float:
     zeta = 2 / kh - 2 * (-np.expm1(-kh)) / kh**2
     body = float(np.sum(wk * radial_mean(winding, k) ** 2 * zeta))
     tail = 2 * (a1 + a2) / (3 * math.pi * w * w * h * top**3)
-    return mu_0 * math.pi * winding.n**2 * (body + tail)
+    return MU_0 * math.pi * winding.n**2 * (body + tail)
 
 
 def coaxial_mutual_inductance(winding: Winding, distance: float) -> float:
@@ -141,7 +141,7 @@ def coaxial_mutual_inductance(winding: Winding, distance: float) -> float:
     half = k * h / 2
     # exp(-kD) (2 sinh(kh/2)/(kh))^2 written without overflow: exp(-k gap) (1 - e^{-kh})^2/(kh)^2
     z12 = np.exp(-k * gap) * (-np.expm1(-2 * half)) ** 2 / (2 * half) ** 2
-    return mu_0 * math.pi * winding.n**2 * float(np.sum(wk * radial_mean(winding, k) ** 2 * z12))
+    return MU_0 * math.pi * winding.n**2 * float(np.sum(wk * radial_mean(winding, k) ** 2 * z12))
 
 
 def pair_inductance(pair: CoilPair) -> float:

@@ -33,7 +33,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import special
-from scipy.constants import mu_0
+
+from magfin.core.constants import MU_0
 
 FloatArray = NDArray[np.floating[Any]]
 
@@ -61,9 +62,9 @@ def dipole_constant(remanence: float, radius: float, length: float, remanence_fi
     -------
     float, N m^4
     """
-    m1 = remanence / mu_0 * math.pi * radius**2 * length
-    m2 = remanence_fin / mu_0 * math.pi * radius_fin**2 * length_fin
-    return 3 * mu_0 / (2 * math.pi) * m1 * m2
+    m1 = remanence / MU_0 * math.pi * radius**2 * length
+    m2 = remanence_fin / MU_0 * math.pi * radius_fin**2 * length_fin
+    return 3 * MU_0 / (2 * math.pi) * m1 * m2
 
 
 def _pair_term(z: FloatArray, a: float, b: float) -> tuple[FloatArray, FloatArray]:

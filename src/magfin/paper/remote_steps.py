@@ -74,7 +74,7 @@ SECTIONS = (
                   "controllers x damping ratios", heading="Controllers compared"),
     RemoteSection("force laws", "force_laws", "magfin.paper.extensions:laws_section",
                   "force_laws", "dipole_error", "the design under both force laws",
-                  remote=False, heading="Force laws"),
+                  heading="Force laws"),
     RemoteSection("fin in water", "fluid", "magfin.paper.extensions:fluid_section", "fluid",
                   "fluid", "the fin in water beside the paper's stand-in",
                   heading="The fin in water"),

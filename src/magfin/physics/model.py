@@ -90,6 +90,8 @@ class Model:
     drag: float = 0.0
     effective_c: tuple[float, ...] = field(init=False, repr=False, compare=False)
     terms: tuple[tuple[float, ForceLaw], ...] = field(init=False, repr=False, compare=False)
+    power_terms: tuple[tuple[float, float, float], ...] | None = field(init=False, repr=False,
+                                                                       compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k", check_finite("k", self.k, positive=True, unit="s^-2"))
@@ -134,6 +136,10 @@ class Model:
                 terms += ((pos[self.left_index], PowerLaw(-self.bias, self.alpha)),
                           (pos[self.right_index], PowerLaw(self.bias, self.alpha)))
         object.__setattr__(self, "terms", terms)
+        # (x_i, c_i, alpha_i) when every term is a power law: force_derivative's scalar path
+        power = [(p, w.c, w.alpha) for p, w in terms if type(w) is PowerLaw]
+        object.__setattr__(self, "power_terms",
+                           tuple(power) if len(power) == len(terms) else None)
 
     @property
     def left_index(self) -> int:
@@ -328,7 +334,14 @@ def force_derivative(model: Model, x: ArrayLike, order: int = 0, *,
     -----
     Each magnet contributes its law's derivative at the gap ``x - x_i``
     (:mod:`magfin.physics.forcelaw`); the spring adds ``-k x`` (order 0) and ``-k`` (order 1).
+    A float ``x`` on a power-law model is evaluated in plain floats, with the same operations in
+    the same order as the array path (the same double; a continuation step asks for thousands
+    of single points, where numpy's per-call cost is most of the work).
     """
+    if isinstance(x, float) and dtype is np.float64 and model.power_terms is not None:
+        value = _scalar_force_derivative(model, x, order)
+        if value is not None:
+            return np.float64(value)
     xa = np.asarray(x, dtype=dtype)
     out = np.zeros_like(xa)
     for p, law in model.terms:
@@ -337,6 +350,28 @@ def force_derivative(model: Model, x: ArrayLike, order: int = 0, *,
         out = out - dtype(model.k) * xa
     elif order == 1:
         out = out - dtype(model.k)
+    return out
+
+
+def _scalar_force_derivative(model: Model, x: float, order: int) -> float | None:
+    """:func:`force_derivative` at one float position of a power-law model, term by term as
+    :meth:`magfin.physics.forcelaw.PowerLaw.force` computes it; None at a magnet (d = 0, where
+    the array path's inf and NaN follow numpy's rules)."""
+    out = 0.0
+    sign_power = order + 1
+    for p, c, alpha in model.power_terms or ():
+        d = x - p
+        if c == 0:
+            continue  # the law's zeros
+        if d == 0 or not math.isfinite(d):
+            return None
+        rising = math.prod(alpha + j for j in range(order))
+        s = (1.0 if d > 0 else -1.0) ** sign_power
+        out = out + (-c * (-1) ** order * rising) * s * abs(d) ** -(alpha + order)
+    if order == 0:
+        out = out - model.k * x
+    elif order == 1:
+        out = out - model.k
     return out
 
 

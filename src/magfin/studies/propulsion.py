@@ -27,8 +27,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from scipy.constants import g as standard_gravity
-
+from magfin.core.constants import STANDARD_GRAVITY
 from magfin.core.errors import MagfinError, check_finite
 from magfin.design import Design
 from magfin.dynamics.equilibria import analyse, travel_limits
@@ -342,7 +341,7 @@ def fluid_estimate(design: Design, terms: FluidTerms, fluid: Fluid, amplitude: f
     total = g_eq + g_s + g_w
     p_drag = float(drag_power(beta, a, omega))
     p_hydro = p_drag + run.work_rate
-    cot = (p_hydro / (body.mass * standard_gravity * u)
+    cot = (p_hydro / (body.mass * STANDARD_GRAVITY * u)
            if body is not None and body.mass is not None and u > 0 else None)
     validity = assess(drag_model=fluid.drag_model, kc_max=sd.kc_max,
                       below_fit_fraction=sd.below_fit_fraction, excursion=abs(a) * phi_max,
@@ -433,5 +432,5 @@ def propulsive_cost(electrical_power: float, thrust: float, *, speed: float = 0.
                                                         positive=True, unit="kg")
     return PropulsiveCost(power_per_thrust=p / t if t > 0 else None,
                           energy_per_distance=p / u if u > 0 else None,
-                          cost_of_transport=p / (mv * standard_gravity * u)
+                          cost_of_transport=p / (mv * STANDARD_GRAVITY * u)
                           if u > 0 and mv is not None else None)
