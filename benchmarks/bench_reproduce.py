@@ -63,6 +63,9 @@ def main() -> None:
                                                               + kv[1].get("worker_cpu", 0.0))):
         worker = (f"   worker {row['worker_cpu']:6.2f} CPU-s {row['worker_wall']:6.2f} s"
                   if "worker_cpu" in row else "")
+        if "taken_back_cpu" in row:
+            worker = (f"   taken back {row['taken_back_cpu']:6.2f} CPU-s (in the first "
+                      "process, during an earlier step)")
         print(f"  main {row['main_cpu']:6.2f} CPU-s {row['main_wall']:6.2f} s{worker}  {name}")
 
 

@@ -4,6 +4,7 @@ report as itself, and a worker that dies is an error, not a report that waits fo
 from __future__ import annotations
 
 import math
+import os
 import pickle
 from pathlib import Path
 
@@ -53,6 +54,45 @@ def test_a_worker_that_dies_is_an_error_not_a_wait(tmp_path: Path) -> None:
         assert err.value.parameter == "reproduce" and "second process" in str(err.value)
     finally:
         worker.terminate()
+
+
+def test_calls_the_worker_has_not_started_are_computed_here(tmp_path: Path) -> None:
+    # the worker takes one call at a time; while it is busy with a long one, the first process
+    # computes the calls queued behind it instead of waiting (the last first), and a call
+    # asked for before the worker reached it is computed here at once
+    worker = Worker(tmp_path)
+    try:
+        worker.call("slow", "time:sleep", 1.0)
+        for label in ("a", "b", "asked"):
+            worker.call(label, "os:getpid")
+        asked = worker.get("asked")  # queued: taken back and computed here, now
+        assert asked is not None and asked.here and asked.value == os.getpid()
+        slow = worker.get("slow")  # meanwhile "b" then "a" are computed here, then it waits
+        assert slow is not None and not slow.here and slow.value is None
+        assert slow.wall >= 1.0
+        for label in ("a", "b"):
+            got = worker.get(label)
+            assert got is not None and got.here and got.value == os.getpid()
+        assert worker.in_worker("slow") and not worker.in_worker("a")
+    finally:
+        worker.close()
+
+
+def test_a_call_taken_back_raises_when_its_result_is_asked_for(tmp_path: Path) -> None:
+    # computed here while waiting for another step: its error belongs to its own step
+    worker = Worker(tmp_path)
+    try:
+        worker.call("slow", "time:sleep", 1.0)
+        worker.call("refused", "magfin.core.errors:check_finite", "mass", math.nan)
+        worker.call("fine", "os:getpid")
+        assert worker.get("slow") is not None  # "fine" and "refused" ran here meanwhile
+        fine = worker.get("fine")
+        assert fine is not None and fine.here
+        with pytest.raises(MagfinError) as err:
+            worker.get("refused")
+        assert err.value.parameter == "mass"
+    finally:
+        worker.close()
 
 
 def test_a_section_the_design_refuses_is_a_note(tmp_path: Path,

@@ -86,10 +86,13 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from magfin.io.report_folder import check_report_target
-    from magfin.paper.report import reproduce as run_reproduce
+    from magfin.paper import remote_steps
 
     design = paper_design() if design_file is None else load_design(design_file)
     check_report_target(out_dir, force=force)
+    # the second process starts while this one imports the report's modules
+    remote_steps.prestart()
+    from magfin.paper.report import reproduce as run_reproduce
 
     stopped: list[int] = []
 
@@ -121,6 +124,7 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
         raise
     finally:
         signal.signal(signal.SIGTERM, previous)
+        remote_steps.discard_prestarted()
     con = Console(soft_wrap=True)  # paths must stay whole for copying
     con.print(f"magfin reproduce: design '{design.name}' -> {result.out} "
               f"({result.seconds:.1f} s)")

@@ -9,7 +9,13 @@ folder and returns the section's blocks and rows; the first process, when it rea
 moves the files into the report and records the rest. The worker is started only for the steps
 that the section cache (:mod:`magfin.paper.section_cache`) does not already hold.
 
-Each worker result carries the CPU-seconds and wall time the worker spent on it, so that the
+The worker takes its calls one at a time from the front of a queue; the first process, once
+its own steps are done and a result it needs is still being computed, takes calls from the back
+of that queue and computes them itself instead of waiting. So the two processes stay busy to the
+end whatever the sections cost on a given design or a given machine's load, and neither waits
+while work is left.
+
+Each result carries the CPU-seconds and wall time spent on it and where it ran, so that the
 report's timings say where the time went in both processes.
 """
 
@@ -17,11 +23,14 @@ from __future__ import annotations
 
 import importlib
 import multiprocessing
+import multiprocessing.pool
 import os
 import shutil
+import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from multiprocessing.pool import AsyncResult, Pool
 from pathlib import Path
 from typing import Any
@@ -83,7 +92,7 @@ SECTIONS = (
                   heading="Manufacturing tolerances"),
     RemoteSection("controller as firmware", "firmware",
                   "magfin.paper.firmware_section:firmware_section", "firmware", "firmware",
-                  "the law as C at 1 kHz against the continuous law", remote=False,
+                  "the law as C at 1 kHz against the continuous law",
                   heading="The controller as firmware"),
 )
 
@@ -97,14 +106,17 @@ class Timed:
     value : Any
         The result.
     cpu : float, s
-        CPU-seconds of the worker process spent on it (s).
+        CPU-seconds of the process that computed it spent on it (s).
     wall : float, s
-        Its wall time in the worker (s).
+        Its wall time there (s).
+    here : bool
+        Computed in the first process (taken back from the worker's queue), not the worker.
     """
 
     value: Any
     cpu: float
     wall: float
+    here: bool = False
 
 
 def timed_call(function: str, *args: Any) -> Timed:
@@ -201,6 +213,34 @@ def record_section(run: RunState, spec: RemoteSection, result: Timed, staging: P
     run.sections[spec.key] = blocks
 
 
+#: A worker process started ahead of its :class:`Worker` (:func:`prestart`), which the next
+#: Worker takes.
+_prestarted: list[Pool] = []
+
+
+def _new_pool() -> Pool:
+    return multiprocessing.get_context("spawn").Pool(1, initializer=die_with_parent,
+                                                     initargs=(os.getpid(),))
+
+
+def prestart() -> None:
+    """Start the worker process now, for the next :class:`Worker` to take.
+
+    A spawned interpreter takes a few tenths of a second to start; the command line calls this
+    before it imports the report's modules, so that the worker's start overlaps them.
+    :func:`discard_prestarted` stops it if no Worker took it.
+    """
+    if not _prestarted:
+        _prestarted.append(_new_pool())
+
+
+def discard_prestarted() -> None:
+    """Stop a worker :func:`prestart` started that no :class:`Worker` took (a run the section
+    cache served whole, or one that failed before it needed the worker)."""
+    while _prestarted:
+        _prestarted.pop().terminate()
+
+
 @dataclass
 class _Deferred:
     """A call an inline worker makes when its result is asked for."""
@@ -230,21 +270,63 @@ class Worker:
         self._pool: Pool | None = None
         self._workers: list[Any] = []
         self.pending: dict[str, AsyncResult[Timed] | _Deferred] = {}
+        # calls not yet given to the worker, in order; the worker has at most one at a time
+        self._queue: deque[tuple[str, Callable[..., Timed], tuple[Any, ...]]] = deque()
+        self._busy = False
+        self._lock = threading.Lock()
+        # calls this process took back and computed: their result or what they raised
+        self._here: dict[str, Timed | Exception] = {}
 
     def _start(self) -> Pool:
         if self._pool is None:
-            self._pool = multiprocessing.get_context("spawn").Pool(
-                1, initializer=die_with_parent, initargs=(os.getpid(),))
+            self._pool = _prestarted.pop() if _prestarted else _new_pool()
             # the processes it started: a pool replaces a worker that dies and never finishes
             # the task that worker had, so get() watches these
             self._workers = list(getattr(self._pool, "_pool", []))
         return self._pool
 
-    def _submit(self, function: Callable[..., Timed], *args: Any
-                ) -> AsyncResult[Timed] | _Deferred:
+    def _submit(self, label: str, function: Callable[..., Timed], *args: Any) -> None:
         if self.inline:
-            return _Deferred(function, args)
-        return self._start().apply_async(function, args)
+            self.pending[label] = _Deferred(function, args)
+            return
+        self._start()
+        with self._lock:
+            self._queue.append((label, function, args))
+            self._feed()
+
+    def _feed(self) -> None:
+        """Give the worker the queue's first call if it has none (holding the lock)."""
+        if self._busy or not self._queue or self._pool is None:
+            return
+        label, function, args = self._queue.popleft()
+        self._busy = True
+        self.pending[label] = self._pool.apply_async(function, args, callback=self._done,
+                                                     error_callback=self._done)
+
+    def _done(self, _: object) -> None:
+        """A call's end (the pool's result thread): the worker takes the next one."""
+        with self._lock:
+            self._busy = False
+            self._feed()
+
+    def _take_back(self, label: str | None) -> tuple[str, Callable[..., Timed],
+                                                     tuple[Any, ...]] | None:
+        """Remove ``label``'s call from the queue, or (None) the queue's last one; holding the
+        lock."""
+        if label is None:
+            return self._queue.pop() if self._queue else None
+        for i, item in enumerate(self._queue):
+            if item[0] == label:
+                del self._queue[i]
+                return item
+        return None
+
+    def _compute_here(self, item: tuple[str, Callable[..., Timed], tuple[Any, ...]]) -> None:
+        label, function, args = item
+        try:
+            self._here[label] = replace(function(*args), here=True)
+        except Exception as exc:  # raised again when its result is asked for
+            self._here[label] = exc
 
     def call(self, label: str, function: str, *args: Any) -> None:
         """Submit ``function(*args)`` under ``label`` (see :func:`timed_call`).
@@ -258,7 +340,7 @@ class Worker:
         *args : Any
             Its arguments.
         """
-        self.pending[label] = self._submit(timed_call, function, *args)
+        self._submit(label, timed_call, function, *args)
 
     def sections(self, specs: Sequence[RemoteSection], design: Design) -> None:
         """Submit the sections ``specs`` of ``design``.
@@ -272,11 +354,15 @@ class Worker:
         """
         for spec in specs:
             args = (spec, design, str(self.staging))
-            self.pending[spec.label] = (_Deferred(section_files, args) if not spec.remote else
-                                        self._submit(section_files, *args))
+            if spec.remote:
+                self._submit(spec.label, section_files, *args)
+            else:
+                self.pending[spec.label] = _Deferred(section_files, args)
 
     def get(self, label: str) -> Timed | None:
-        """The result submitted under ``label`` (waiting for it), or None if none was.
+        """The result submitted under ``label``, or None if none was: computed here if the
+        worker has not started it; while the worker computes it, the queue's last calls are
+        computed here, and then its result is waited for.
 
         Parameters
         ----------
@@ -293,11 +379,29 @@ class Worker:
             What the step raised (a design it refuses), or, if the second process died (killed,
             out of memory), saying so.
         """
-        pending = self.pending.get(label)
-        if pending is None:
-            return None
-        if isinstance(pending, _Deferred):
-            return pending.result()
+        while True:
+            with self._lock:
+                if label in self._here:
+                    break
+                item = self._take_back(label)
+                if item is None:
+                    pending = self.pending.get(label)
+                    if pending is None:
+                        return None
+                    if isinstance(pending, _Deferred):
+                        return pending.result()
+                    # the worker has it: compute what it has not started instead of waiting
+                    item = None if pending.ready() else self._take_back(None)
+                    if item is None:
+                        break
+            self._compute_here(item)
+        if label in self._here:
+            result = self._here.pop(label)
+            if isinstance(result, Exception):
+                raise result
+            return result
+        pending = self.pending[label]
+        assert not isinstance(pending, _Deferred)
         while True:
             try:
                 return pending.get(timeout=0.5)
@@ -308,24 +412,59 @@ class Worker:
                                       f"end (it stopped with exit code {dead[0]}; out of "
                                       "memory?)") from None
 
+    def in_worker(self, label: str) -> bool:
+        """Whether the worker process was given ``label``'s call (not this process).
+
+        Parameters
+        ----------
+        label : str
+            The step.
+
+        Returns
+        -------
+        bool
+        """
+        return not isinstance(self.pending.get(label, _Deferred(timed_call, ())), _Deferred)
+
     def terminate(self) -> None:
         """Stop the worker at once (a failed or interrupted run)."""
+        with self._lock:
+            self._queue.clear()
         if self._pool is None:
             return
         if any(w.exitcode is not None for w in self._workers):
             # a worker that died may hold the task queue's lock, and Pool.terminate() would
             # wait for it for ever: stop the processes themselves (the pool's threads are
             # daemons)
+            # first stop the pool replacing the processes it loses, then stop them
+            handler = getattr(self._pool, "_worker_handler", None)
+            if handler is not None:
+                handler._state = multiprocessing.pool.TERMINATE
             for proc in list(getattr(self._pool, "_pool", [])):
                 proc.terminate()
                 proc.join(timeout=10)
+            # the pool's own clean-up at exit takes the task queue's lock first, which a
+            # replacement worker killed while it waited for a task holds for ever: it must not
+            # run (the processes are stopped, the threads are daemons)
+            finalizer = getattr(self._pool, "_terminate", None)
+            if finalizer is not None:
+                finalizer.cancel()
             self._pool = None
             return
         self._pool.terminate()
 
     def close(self) -> None:
-        """Let the worker finish and wait for it."""
-        if self._pool is not None:
-            self._pool.close()
-            self._pool.join()
+        """Let the worker finish and wait for it; stop it at once when every result it was
+        given is in (nothing is left to finish, and its interpreter's orderly exit would cost
+        the run a few tenths of a second)."""
+        if self._pool is None:
+            return
+        with self._lock:
+            self._queue.clear()  # calls nobody asked for (a failed run): not started
+        if all(p.ready() for p in self.pending.values() if not isinstance(p, _Deferred)):
+            self.terminate()
             self._pool = None
+            return
+        self._pool.close()
+        self._pool.join()
+        self._pool = None

@@ -164,8 +164,15 @@ def _remote(run: RunState, worker: Worker, spec: RemoteSection) -> None:
     if result is None:  # not submitted (the cache had it, then failed to restore): here
         result = section_files(spec, run.design, str(worker.staging))
     record_section(run, spec, result, worker.staging)
-    if spec.remote and not worker.inline:
-        run.worker_timings[spec.label] = (result.cpu, result.wall)
+    _where(run, worker, spec.label, result)
+
+
+def _where(run: RunState, worker: Worker, label: str, result: Timed) -> None:
+    """Record where a queued step's result was computed and what it cost there."""
+    if result.here:
+        run.taken_back[label] = (result.cpu, result.wall)
+    elif worker.in_worker(label):
+        run.worker_timings[label] = (result.cpu, result.wall)
 
 
 def _status(run: RunState) -> None:
@@ -405,14 +412,16 @@ def report_steps(run: RunState, worker: Worker) -> list[tuple[str, Callable[[], 
             result = worker.get(label)
             if result is None and trackable(run):  # not submitted (see _remote): here
                 result = timed_call(CONTROL_FUNCTION, design, DEFAULT_AMPLITUDE)
-            elif result is not None and not worker.inline:
-                run.worker_timings[label] = (result.cpu, result.wall)
+            elif result is not None:
+                _where(run, worker, label, result)
         except MagfinError as exc:  # e.g. the orbit runs into a winding: said, not fatal
             if exc.parameter == "reproduce":  # the second process died
                 raise
             return exc
         return result
 
+    # this process's own steps first, then those that collect the second process's results:
+    # no step here waits for that process while work of its own is left
     return [
         ("Table 1 and fixed points", lambda: _tables(run)),
         *[(f"Fig. {s.name[3:]}: {s.title}",
@@ -420,20 +429,25 @@ def report_steps(run: RunState, worker: Worker) -> list[tuple[str, Callable[[], 
           for s in FIGURE_SPECS if s.name != "fig6"],
         ("backbone table", lambda: backbone_section(run)),
         ("stability map and forced response", lambda: dynamics_section(run)),
+        *[(s.label, lambda s=s: _remote(run, worker, s)) for s in SECTIONS if not s.remote],
         (CONTROL_STEP, lambda: control_section(run, controlled(CONTROL_STEP))),
-        *[(s.label, lambda s=s: _remote(run, worker, s)) for s in SECTIONS],
+        *[(s.label, lambda s=s: _remote(run, worker, s)) for s in SECTIONS if s.remote],
         ("assumptions", lambda: _assumptions(run)),
     ]
 
 
 def _cpu_seconds(run: RunState) -> dict[str, dict[str, float]]:
     """Per step, the CPU-seconds and wall time in the first process ("main": for a step of
-    the worker, the wait for it) and, for a step the worker computed, in the worker."""
+    the worker, the wait for it) and, for a step the worker computed, in the worker; for a step
+    the first process took back from the worker's queue, what it cost there ("taken_back",
+    included in the "main" numbers of the step during which it was computed)."""
     out: dict[str, dict[str, float]] = {}
     for label, wall in run.timings.items():
         row = {"main_cpu": run.cpu_timings.get(label, 0.0), "main_wall": wall}
         if label in run.worker_timings:
             row["worker_cpu"], row["worker_wall"] = run.worker_timings[label]
+        if label in run.taken_back:
+            row["taken_back_cpu"], row["taken_back_wall"] = run.taken_back[label]
         out[label] = row
     return out
 

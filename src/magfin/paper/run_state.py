@@ -49,6 +49,9 @@ class RunState:
         CPU-seconds per step in this process (s).
     worker_timings : dict of str to (float, float)
         For the steps the second process computed: its CPU-seconds and wall time (s).
+    taken_back : dict of str to (float, float)
+        For the second process's steps this one computed instead (taken back from its queue):
+        their CPU-seconds and wall time here (s).
     reproduction : bool
         Whether the design is the paper's (a reproduction) or another (a design report).
     figure_says : dict of str to str
@@ -71,6 +74,7 @@ class RunState:
     timings: dict[str, float] = field(default_factory=dict)
     cpu_timings: dict[str, float] = field(default_factory=dict)
     worker_timings: dict[str, tuple[float, float]] = field(default_factory=dict)
+    taken_back: dict[str, tuple[float, float]] = field(default_factory=dict)
     reproduction: bool = True
     figure_says: dict[str, str] = field(default_factory=dict)
 
