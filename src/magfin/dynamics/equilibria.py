@@ -20,7 +20,8 @@ from magfin.core.jsonutil import clean, complex_pairs
 from magfin.dynamics.roots import XTOL, brentq, derivative_scale, force_roots
 from magfin.physics.contact import Contact, contact_positions, contact_sides
 from magfin.physics.energetics import potential, potential_magnitude
-from magfin.physics.model import Model, critical_ratio, determinant
+from magfin.physics.model import Model, determinant
+from magfin.physics.symmetric import critical_ratio
 
 #: Relative size of |Det| below which a fixed point is degenerate (scale: k plus the sum of the
 #: magnitudes of the magnetic stiffness terms); well above rounding (1e-16), below any real design.
@@ -421,8 +422,7 @@ def symmetric_summary(model: Model) -> dict[str, float] | None:
     Returns
     -------
     dict of str to float or None
-        ``c_over_k`` and ``critical_c_over_k`` (m^(alpha+1)), ``det_origin`` (s^-2); None for an
-        asymmetric model.
+        ``c_over_k``, ``critical_c_over_k`` (m^(alpha+1)), ``det_origin`` (s^-2); None: asymmetric.
     """
     if not model.is_symmetric:
         return None

@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from magfin.core.errors import MagfinError, check_finite
 from magfin.physics.forcelaw import ForceLaw, PowerLaw
+from magfin.physics.scalar_force import scalar_force_derivative
 
 FloatArray = NDArray[np.floating[Any]]
 
@@ -339,7 +340,7 @@ def force_derivative(model: Model, x: ArrayLike, order: int = 0, *,
     of single points, where numpy's per-call cost is most of the work).
     """
     if isinstance(x, float) and dtype is np.float64 and model.power_terms is not None:
-        value = _scalar_force_derivative(model, x, order)
+        value = scalar_force_derivative(model.power_terms, model.k, x, order)
         if value is not None:
             return np.float64(value)
     xa = np.asarray(x, dtype=dtype)
@@ -350,28 +351,6 @@ def force_derivative(model: Model, x: ArrayLike, order: int = 0, *,
         out = out - dtype(model.k) * xa
     elif order == 1:
         out = out - dtype(model.k)
-    return out
-
-
-def _scalar_force_derivative(model: Model, x: float, order: int) -> float | None:
-    """:func:`force_derivative` at one float position of a power-law model, term by term as
-    :meth:`magfin.physics.forcelaw.PowerLaw.force` computes it; None at a magnet (d = 0, where
-    the array path's inf and NaN follow numpy's rules)."""
-    out = 0.0
-    sign_power = order + 1
-    for p, c, alpha in model.power_terms or ():
-        d = x - p
-        if c == 0:
-            continue  # the law's zeros
-        if d == 0 or not math.isfinite(d):
-            return None
-        rising = math.prod(alpha + j for j in range(order))
-        s = (1.0 if d > 0 else -1.0) ** sign_power
-        out = out + (-c * (-1) ** order * rising) * s * abs(d) ** -(alpha + order)
-    if order == 0:
-        out = out - model.k * x
-    elif order == 1:
-        out = out - model.k
     return out
 
 
@@ -506,28 +485,3 @@ def _build_scalar_acceleration(model: Model) -> ScalarAcceleration:
         f -= gamma * v
         return f - drag * abs(v) * v if drag else f  # a - 0.0 is a: the same bits, cheaper
     return power_law
-
-
-def critical_ratio(x0: float, alpha: float = 4.0) -> float:
-    """Critical c/k = x0^(alpha+1)/(2 alpha) (m^(alpha+1)) of the symmetric design.
-
-    Below it the origin is a center flanked by two saddles; at it the three merge (paper eq.
-    tradeoff: x0^5/8 for alpha = 4).
-
-    Parameters
-    ----------
-    x0 : float, m
-        Distance of each magnet from the fin's rest position.
-    alpha : float
-        Exponent of the dipole force law (dimensionless).
-
-    Returns
-    -------
-    float, m^(alpha+1)
-
-    Examples
-    --------
-    >>> f"{critical_ratio(0.01):.4g}"  # x0 = 10 mm: (1e-2)^5 / 8 m^5
-    '1.25e-11'
-    """
-    return x0 ** (alpha + 1) / (2 * alpha)

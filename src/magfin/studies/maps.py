@@ -7,10 +7,9 @@ search). :func:`region_raster` shades the regions on a finer raster without furt
 the curves are walls, each connected piece between them takes the label of the grid points that
 fall in it, so the shading ends on the curves and not on the grid's cells.
 
-The report's panels, for any design with two magnets next to the fin: (a) the magnets' strength
-over the spring, c/k, against the half gap x0 (the paper's trade-off, whose pitchfork is
-x0^5/8 for a symmetric design), (b) the fin's thickness (the beam's stiffness and
-mass follow from the design) against x0, (c) unequal magnets Delta c/c against a solenoid bias b/c.
+The report's panels, for any design with two magnets next to the fin: (a) c/k against the half
+gap x0 (the paper's trade-off: the pitchfork x0^5/8 of a symmetric design), (b) the fin's
+thickness (beam stiffness and mass follow) against x0, (c) Delta c/c against a bias b/c.
 """
 
 from __future__ import annotations
@@ -29,7 +28,8 @@ from magfin.core.errors import MagfinError
 from magfin.core.jsonutil import clean
 from magfin.design.families import DESIGN_PARAMETERS, design_family
 from magfin.dynamics.equilibria import analyse
-from magfin.physics.model import Model, critical_ratio
+from magfin.physics.model import Model
+from magfin.physics.symmetric import critical_ratio
 from magfin.studies.continuation import continue_fixed_points
 from magfin.studies.stabilitymap import CodimOneCurve, StabilityMap, stability_map
 
