@@ -76,20 +76,22 @@ class RemoteSection:
     heading: str = ""
 
 
-#: The sections of the design alone, in the order the worker computes them.
+#: The sections of the design alone, in the order the worker computes them: the costliest first
+#: (on the paper's design), so that the calls left at the end, which the first process takes back
+#: from the queue's end, are the short ones.
 SECTIONS = (
     RemoteSection("controllers compared", "controllers",
                   "magfin.paper.extensions:controllers_section", "controllers", "controllers",
                   "controllers x damping ratios", heading="Controllers compared"),
-    RemoteSection("force laws", "force_laws", "magfin.paper.extensions:laws_section",
-                  "force_laws", "dipole_error", "the design under both force laws",
-                  heading="Force laws"),
-    RemoteSection("fin in water", "fluid", "magfin.paper.extensions:fluid_section", "fluid",
-                  "fluid", "the fin in water beside the paper's stand-in",
-                  heading="The fin in water"),
     RemoteSection("tolerances", "tolerance", "magfin.paper.tolerance_section:tolerance_section",
                   "tolerance", "tolerance", "the design under manufacturing spreads",
                   heading="Manufacturing tolerances"),
+    RemoteSection("fin in water", "fluid", "magfin.paper.extensions:fluid_section", "fluid",
+                  "fluid", "the fin in water beside the paper's stand-in",
+                  heading="The fin in water"),
+    RemoteSection("force laws", "force_laws", "magfin.paper.extensions:laws_section",
+                  "force_laws", "dipole_error", "the design under both force laws",
+                  heading="Force laws"),
     RemoteSection("controller as firmware", "firmware",
                   "magfin.paper.firmware_section:firmware_section", "firmware", "firmware",
                   "the law as C at 1 kHz against the continuous law",

@@ -348,10 +348,10 @@ def reproduce(design: Design, out: Path, *, force: bool = False,
             check_reference_amplitude(run)
             sections = SectionCache(design_to_toml(design), enabled=cache, ignores=IGNORES)
             # what the cache does not hold goes to the second process first, so that it runs
-            # while this one draws the paper's figures
+            # while this one draws the paper's figures; the short closed loop last in its queue
+            worker.sections([s for s in SECTIONS if not sections.has(s.label)], design)
             if not sections.has(CONTROL_STEP):
                 start_control(run, worker)
-            worker.sections([s for s in SECTIONS if not sections.has(s.label)], design)
 
             steps = report_steps(run, worker)
             for i, (label, fn) in enumerate(steps):
