@@ -3,6 +3,7 @@ report as itself, and a worker that dies is an error, not a report that waits fo
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import pickle
@@ -93,6 +94,39 @@ def test_a_call_taken_back_raises_when_its_result_is_asked_for(tmp_path: Path) -
         assert err.value.parameter == "mass"
     finally:
         worker.close()
+
+
+_FORKED = ("import json, os, sys, threading\n"
+           "from pathlib import Path\n"
+           "from magfin.paper import remote_steps\n"
+           "first = remote_steps.start_method()\n"
+           "worker = remote_steps.Worker(Path(sys.argv[1]))\n"
+           "worker.call('slow', 'time:sleep', 0.5)\n"
+           "worker.call('pid', 'os:getpid')\n"
+           "slow = worker.get('slow')\n"
+           "worker.close()\n"
+           "stop = threading.Event()\n"
+           "thread = threading.Thread(target=stop.wait)\n"
+           "thread.start()\n"
+           "with_thread = remote_steps.start_method()\n"
+           "stop.set()\n"
+           "thread.join()\n"
+           "print(json.dumps({'first': first, 'with_thread': with_thread,\n"
+           "                  'worker_pid': slow.value is None and not slow.here}))\n")
+
+
+def test_the_worker_forks_only_a_process_without_threads(tmp_path: Path) -> None:
+    # a fresh process (one thread) on Linux forks its worker, which runs the calls; a process
+    # with a second thread would copy it in an unknown state: it spawns a clean interpreter
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", _FORKED, str(tmp_path)], capture_output=True,
+                          text=True, timeout=300, check=True)
+    got = json.loads(done.stdout)
+    assert got["first"] == ("fork" if sys.platform.startswith("linux") else "spawn")
+    assert got["with_thread"] == "spawn"
+    assert got["worker_pid"]
 
 
 def test_a_section_the_design_refuses_is_a_note(tmp_path: Path,

@@ -90,9 +90,10 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
 
     design = paper_design() if design_file is None else load_design(design_file)
     check_report_target(out_dir, force=force)
-    # the second process starts while this one imports the report's modules
-    remote_steps.prestart()
     from magfin.paper.report import reproduce as run_reproduce
+
+    # the second process starts now, with the report's modules loaded, before any thread
+    remote_steps.prestart()
 
     stopped: list[int] = []
 

@@ -26,6 +26,7 @@ import multiprocessing
 import multiprocessing.pool
 import os
 import shutil
+import sys
 import threading
 import time
 from collections import deque
@@ -220,16 +221,33 @@ def record_section(run: RunState, spec: RemoteSection, result: Timed, staging: P
 _prestarted: list[Pool] = []
 
 
+def start_method() -> str:
+    """How the worker process starts: ``"fork"`` on Linux while this process runs no thread
+    but the main one (the worker then begins with every module this one imported, instead of
+    importing numpy, scipy and matplotlib again: ~1 CPU-s), else ``"spawn"`` (a clean
+    interpreter: macOS and Windows, where forking is unsafe or missing, or a process with
+    threads, which a fork would copy in an unknown state).
+
+    Returns
+    -------
+    str
+    """
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
+
+
 def _new_pool() -> Pool:
-    return multiprocessing.get_context("spawn").Pool(1, initializer=die_with_parent,
-                                                     initargs=(os.getpid(),))
+    return multiprocessing.get_context(start_method()).Pool(1, initializer=die_with_parent,
+                                                            initargs=(os.getpid(),))
 
 
 def prestart() -> None:
     """Start the worker process now, for the next :class:`Worker` to take.
 
-    A spawned interpreter takes a few tenths of a second to start; the command line calls this
-    before it imports the report's modules, so that the worker's start overlaps them.
+    The command line calls this once it has imported the report's modules and before it starts
+    any thread (its progress bar): a forked worker (:func:`start_method`) then begins with them
+    loaded, while this process goes on to the first steps.
     :func:`discard_prestarted` stops it if no Worker took it.
     """
     if not _prestarted:
