@@ -242,6 +242,15 @@ def _new_pool() -> Pool:
                                                             initargs=(os.getpid(),))
 
 
+#: Modules both processes import once the worker runs, beyond the report's own imports (each
+#: process's ``sys.modules`` after a run of the paper's design, compared): a forked worker finds
+#: them loaded when :func:`prestart` imports them first (~0.3 CPU-s not spent twice).
+SHARED_MODULES = ("scipy.integrate", "scipy.interpolate", "scipy.ndimage",
+                  "matplotlib.backends.backend_agg", "matplotlib.backends.backend_svg",
+                  "magfin.plotting.render", "magfin.integrate.closed_loop",
+                  "magfin.studies.orbit_sets", "magfin.dynamics.spectral")
+
+
 def prestart() -> None:
     """Start the worker process now, for the next :class:`Worker` to take.
 
@@ -251,6 +260,9 @@ def prestart() -> None:
     :func:`discard_prestarted` stops it if no Worker took it.
     """
     if not _prestarted:
+        if start_method() == "fork":
+            for name in SHARED_MODULES:
+                importlib.import_module(name)
         _prestarted.append(_new_pool())
 
 
