@@ -219,7 +219,8 @@ def test_the_steps_that_ignore_the_coils_electrics_do_not_read_them(tmp_path: Pa
     where the fin touches, and it stays in every key). A read through a property (the turns
     N, the resistance, the wire's area) reads the field, so it is seen too."""
     from magfin.paper import report
-    from magfin.paper.remote_steps import SECTIONS, Worker
+    from magfin.paper.remote_steps import SECTIONS
+    from magfin.paper.worker import Worker
 
     assert {f"coil.{n}" for n in _ELECTRICS} == set(report.COIL_ELECTRICS)
     paper = paper_design()

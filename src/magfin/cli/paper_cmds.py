@@ -86,14 +86,14 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from magfin.io.report_folder import check_report_target
-    from magfin.paper import remote_steps
+    from magfin.paper import worker
 
     design = paper_design() if design_file is None else load_design(design_file)
     check_report_target(out_dir, force=force)
     from magfin.paper.report import reproduce as run_reproduce
 
     # the second process starts now, with the report's modules loaded, before any thread
-    remote_steps.prestart()
+    worker.prestart()
 
     stopped: list[int] = []
 
@@ -125,7 +125,7 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
         raise
     finally:
         signal.signal(signal.SIGTERM, previous)
-        remote_steps.discard_prestarted()
+        worker.discard_prestarted()
     con = Console(soft_wrap=True)  # paths must stay whole for copying
     con.print(f"magfin reproduce: design '{design.name}' -> {result.out} "
               f"({result.seconds:.1f} s)")

@@ -98,6 +98,10 @@ def check_finite(name: str, value: Any, *, positive: bool = False, nonnegative: 
     float
         ``value``, in the unit ``unit``.
     """
+    if not isinstance(value, bool) and isinstance(value, (int, float)):
+        v = float(value)
+        if math.isfinite(v) and not ((positive and v <= 0) or (nonnegative and v < 0)):
+            return v  # the message is built only for a value refused (models are built often)
     suffix = f" ({unit})" if unit else ""
     if positive:
         want = f"a finite number > 0{suffix}"
@@ -105,9 +109,4 @@ def check_finite(name: str, value: Any, *, positive: bool = False, nonnegative: 
         want = f"a finite number >= 0{suffix}"
     else:
         want = f"a finite number{suffix}"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise MagfinError(name, value, want)
-    v = float(value)
-    if not math.isfinite(v) or (positive and v <= 0) or (nonnegative and v < 0):
-        raise MagfinError(name, value, want)
-    return v
+    raise MagfinError(name, value, want)

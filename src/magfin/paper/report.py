@@ -51,7 +51,6 @@ from magfin.paper.remote_steps import (
     SECTIONS,
     RemoteSection,
     Timed,
-    Worker,
     record_section,
     section_files,
     timed_call,
@@ -78,6 +77,7 @@ from magfin.paper.tables import (
     table1,
     to_json,
 )
+from magfin.paper.worker import Worker
 from magfin.studies.schematic import TAIL_FRACTION
 
 if TYPE_CHECKING:

@@ -19,7 +19,7 @@ from magfin.core.errors import MagfinError
 from magfin.design import Design
 from magfin.paper.document import Block, FigureBlock, Heading, Para, TableBlock
 from magfin.paper.figures import write_figure
-from magfin.paper.remote_steps import Timed, Worker
+from magfin.paper.remote_steps import Timed
 from magfin.paper.run_state import RunState
 from magfin.paper.tables import (
     PAPER_DAMPING_RATIOS,
@@ -27,6 +27,7 @@ from magfin.paper.tables import (
     Assumption,
     to_json,
 )
+from magfin.paper.worker import Worker
 from magfin.studies.solenoid import FILL_FACTOR, TABLE_DAMPING, SolenoidTable
 
 #: The step whose closed-loop runs go to the second process, and what it calls there.

@@ -7,11 +7,11 @@ deviation: a fraction of the nominal value for every parameter except positions
 fin" (``magnets.*``, ``c``, ``x0``, ``magnets.position``) expand into one independent dimension per
 magnet, ``left`` and ``right``: two magnets from one batch do not share their error.
 
-Samples are drawn as unit-interval points (pseudo-random, or scrambled Sobol/Halton from
-:mod:`scipy.stats.qmc`) and mapped to each dimension's distribution: ``normal`` (the inverse normal
-CDF) or ``uniform`` on ``nominal +- SIGMA sqrt(3)`` (the same standard deviation). For the Sobol
-indices the points have twice the dimensions: the first half is the Saltelli matrix A, the second
-B (:func:`draw`).
+Samples are drawn as unit-interval points (pseudo-random, or scrambled Sobol/Halton as
+:mod:`scipy.stats.qmc` draws them; Sobol's by :mod:`magfin.studies.sobol_points`) and mapped to
+each dimension's distribution: ``normal`` (the inverse normal CDF) or ``uniform`` on
+``nominal +- SIGMA sqrt(3)`` (the same standard deviation). For the Sobol indices the points have
+twice the dimensions: the first half is the Saltelli matrix A, the second B (:func:`draw`).
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from magfin.core.errors import MagfinError
 from magfin.design.families import DESIGN_PARAMETERS
+from magfin.studies.sobol_points import MAX_DIMS, sobol_points
 
 FloatArray = NDArray[np.float64]
 
@@ -178,13 +179,15 @@ def _unit_points(n: int, dims: int, sampling: str, seed: int) -> FloatArray:
     """``n`` points in the open unit cube of ``dims`` dimensions, shape (n, dims)."""
     if sampling == "random":
         return np.random.default_rng(seed).random((n, dims))
+    # a power of two keeps the net's balance (and scipy's warning away); the first n are kept
+    m = max(1, math.ceil(math.log2(n)))
+    if sampling == "sobol" and dims <= MAX_DIMS:  # scipy's points without importing scipy.stats
+        return sobol_points(dims, m, seed)[:n]
     from scipy.stats import qmc
 
-    engine: Any
+    pts: Any
     if sampling == "sobol":
-        engine = qmc.Sobol(dims, scramble=True, seed=seed)
-        # a power of two keeps the net's balance and scipy's warning away; the first n are kept
-        pts = engine.random_base2(max(1, math.ceil(math.log2(n))))[:n]
+        pts = qmc.Sobol(dims, scramble=True, seed=seed).random_base2(m)[:n]
     elif sampling == "halton":
         pts = qmc.Halton(dims, scramble=True, seed=seed).random(n)
     else:
