@@ -14,8 +14,7 @@ from magfin.core.errors import MagfinError
 from magfin.design import Design
 from magfin.design.families import model_family
 from magfin.dynamics.equilibria import fixed_points
-from magfin.physics.model import Model
-from magfin.physics.symmetric import critical_ratio
+from magfin.physics.model import Model, critical_ratio
 from magfin.studies.continuation import ContinuationResult, continue_fixed_points
 
 

@@ -19,8 +19,8 @@ from magfin.dynamics.equilibria import (
     search_domain,
     travel_limits,
 )
-from magfin.physics.model import Model, force, force_derivative
-from magfin.physics.symmetric import critical_ratio, symmetric_model
+from magfin.physics.model import Model, critical_ratio, force, force_derivative
+from magfin.physics.symmetric import symmetric_model
 
 
 def test_paper_fixed_points(model: Model) -> None:

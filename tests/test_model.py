@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 
 from magfin.physics.energetics import potential
-from magfin.physics.model import Model, determinant, force, force_derivative
-from magfin.physics.symmetric import critical_ratio, symmetric_model
+from magfin.physics.model import (
+    Model,
+    critical_ratio,
+    determinant,
+    force,
+    force_derivative,
+)
+from magfin.physics.symmetric import symmetric_model
 
 
 def test_force_is_papers_controlled_equation(model: Model) -> None:

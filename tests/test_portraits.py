@@ -8,8 +8,7 @@ from scipy.optimize import fsolve
 
 from magfin.design import Design
 from magfin.paper.figures import FIGURES, write_figure
-from magfin.physics.model import Model, force, force_derivative
-from magfin.physics.symmetric import critical_ratio
+from magfin.physics.model import Model, critical_ratio, force, force_derivative
 from magfin.studies.branches import fig5_data
 from magfin.studies.portraits import fig2_data
 

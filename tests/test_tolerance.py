@@ -13,7 +13,7 @@ from conftest import cli_error, run_cli
 from magfin.design import Design
 from magfin.dynamics.equilibria import analyse
 from magfin.dynamics.period import exact_period
-from magfin.physics.symmetric import critical_ratio
+from magfin.physics.model import critical_ratio
 from magfin.studies import tolerance_dimensions as tdim
 from magfin.studies.sobol import sobol_index
 from magfin.studies.tolerance import tolerance

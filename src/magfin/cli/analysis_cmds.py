@@ -25,8 +25,7 @@ from magfin.dynamics.equilibria import analyse, symmetric_summary, travel_limits
 from magfin.dynamics.simulate import simulate
 from magfin.io.writers import check_file_target, write_file
 from magfin.physics.contact import contact_text
-from magfin.physics.model import determinant
-from magfin.physics.symmetric import critical_ratio
+from magfin.physics.model import critical_ratio, determinant
 
 if TYPE_CHECKING:
     from magfin.design import Design

@@ -20,8 +20,7 @@ from magfin.core.jsonutil import clean, complex_pairs
 from magfin.dynamics.roots import XTOL, brentq, derivative_scale, force_roots
 from magfin.physics.contact import Contact, contact_positions, contact_sides
 from magfin.physics.energetics import potential, potential_magnitude
-from magfin.physics.model import Model, determinant
-from magfin.physics.symmetric import critical_ratio
+from magfin.physics.model import Model, critical_ratio, determinant
 
 #: Relative size of |Det| below which a fixed point is degenerate (scale: k plus the sum of the
 #: magnitudes of the magnetic stiffness terms); well above rounding (1e-16), below any real design.

@@ -22,8 +22,7 @@ from magfin.design import Design
 from magfin.dynamics.equilibria import EquilibriumAnalysis
 from magfin.paper.comparison import Comparison, is_paper_design
 from magfin.physics.contact import contact_text
-from magfin.physics.model import Model
-from magfin.physics.symmetric import critical_ratio
+from magfin.physics.model import Model, critical_ratio
 
 #: The paper's damping ratio range, Q in [0, 0.5] (section "Damping and mass"): Table 1's gamma
 #: range is 2 Q sqrt(k) at its ends.

@@ -28,7 +28,6 @@ parts in :mod:`magfin.physics.force_parts`, the symmetric design in :mod:`magfin
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -38,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from magfin.core.errors import MagfinError, check_finite
 from magfin.physics.forcelaw import ForceLaw, PowerLaw
-from magfin.physics.scalar_force import scalar_force_derivative
+from magfin.physics.scalar_force import power_law_acceleration, scalar_force_derivative
 
 FloatArray = NDArray[np.floating[Any]]
 
@@ -467,21 +466,35 @@ def scalar_acceleration(model: Model) -> ScalarAcceleration:
 
 
 def _build_scalar_acceleration(model: Model) -> ScalarAcceleration:
-    k, gamma, drag = model.k, model.gamma, model.drag
     if not model.is_power_law:
         def general(x: float, v: float) -> float:
             return float(acceleration(model, x, v))
         return general
-    alpha = model.alpha
     pairs = tuple((p, c) for p, c in zip(model.positions, model.effective_c, strict=True)
                   if c != 0)
-    copysign = math.copysign
+    return power_law_acceleration(model.k, model.gamma, model.drag, model.alpha, pairs)
 
-    def power_law(x: float, v: float) -> float:
-        f = -k * x
-        for p, c in pairs:
-            d = x - p
-            f -= c * copysign(abs(d) ** -alpha, d)
-        f -= gamma * v
-        return f - drag * abs(v) * v if drag else f  # a - 0.0 is a: the same bits, cheaper
-    return power_law
+
+def critical_ratio(x0: float, alpha: float = 4.0) -> float:
+    """Critical c/k = x0^(alpha+1)/(2 alpha) (m^(alpha+1)) of the symmetric design.
+
+    Below it the origin is a center flanked by two saddles; at it the three merge (paper eq.
+    tradeoff: x0^5/8 for alpha = 4).
+
+    Parameters
+    ----------
+    x0 : float, m
+        Distance of each magnet from the fin's rest position.
+    alpha : float
+        Exponent of the dipole force law (dimensionless).
+
+    Returns
+    -------
+    float, m^(alpha+1)
+
+    Examples
+    --------
+    >>> f"{critical_ratio(0.01):.4g}"  # x0 = 10 mm: (1e-2)^5 / 8 m^5
+    '1.25e-11'
+    """
+    return x0 ** (alpha + 1) / (2 * alpha)

@@ -1,5 +1,6 @@
-"""The conservative force's derivatives at one position in plain floats, for a model whose
-magnets all follow the power law (:func:`magfin.physics.model.force_derivative`'s scalar path).
+"""The power-law model at one state in plain floats: the conservative force's derivatives
+(:func:`magfin.physics.model.force_derivative`'s scalar path) and the acceleration closure of
+:func:`magfin.physics.model.scalar_acceleration`.
 
 A continuation step asks for thousands of single points, where numpy's per-call cost is most of
 the work; this is the array path's arithmetic, term by term in the same order with libm's pow,
@@ -9,6 +10,7 @@ so the same double (tests/test_model.py).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 
 def scalar_force_derivative(terms: tuple[tuple[float, float, float], ...] | None, k: float,
@@ -50,3 +52,39 @@ def scalar_force_derivative(terms: tuple[tuple[float, float, float], ...] | None
     elif order == 1:
         out = out - k
     return out
+
+
+def power_law_acceleration(k: float, gamma: float, drag: float, alpha: float,
+                           pairs: tuple[tuple[float, float], ...]
+                           ) -> Callable[[float, float], float]:
+    """``a(x, v) = -k x - sum_i c_i sign(x - x_i) |x - x_i|^-alpha - gamma v - drag |v| v`` with
+    the constants bound (~0.3 us a call, no numpy).
+
+    Parameters
+    ----------
+    k : float, s^-2
+        Spring constant per unit mass.
+    gamma : float, s^-1
+        Linear damping per unit mass.
+    drag : float, 1/m
+        Quadratic drag per unit mass.
+    alpha : float
+        The power law's exponent.
+    pairs : tuple of (float, float)
+        (x_i m, c_i N m^alpha kg^-1) of each magnet of nonzero effective constant.
+
+    Returns
+    -------
+    callable
+        ``a(x m, v m/s) -> m s^-2``.
+    """
+    copysign = math.copysign
+
+    def power_law(x: float, v: float) -> float:
+        f = -k * x
+        for p, c in pairs:
+            d = x - p
+            f -= c * copysign(abs(d) ** -alpha, d)
+        f -= gamma * v
+        return f - drag * abs(v) * v if drag else f  # a - 0.0 is a: the same bits, cheaper
+    return power_law

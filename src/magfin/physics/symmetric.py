@@ -37,28 +37,3 @@ def symmetric_model(c: float, k: float, x0: float, *, alpha: float = 4.0, gamma:
     """
     x0 = check_finite("x0", x0, positive=True, unit="m")
     return Model(k=k, c=(c, c), positions=(-x0, x0), alpha=alpha, gamma=gamma, bias=bias)
-
-
-def critical_ratio(x0: float, alpha: float = 4.0) -> float:
-    """Critical c/k = x0^(alpha+1)/(2 alpha) (m^(alpha+1)) of the symmetric design.
-
-    Below it the origin is a center flanked by two saddles; at it the three merge (paper eq.
-    tradeoff: x0^5/8 for alpha = 4).
-
-    Parameters
-    ----------
-    x0 : float, m
-        Distance of each magnet from the fin's rest position.
-    alpha : float
-        Exponent of the dipole force law (dimensionless).
-
-    Returns
-    -------
-    float, m^(alpha+1)
-
-    Examples
-    --------
-    >>> f"{critical_ratio(0.01):.4g}"  # x0 = 10 mm: (1e-2)^5 / 8 m^5
-    '1.25e-11'
-    """
-    return x0 ** (alpha + 1) / (2 * alpha)

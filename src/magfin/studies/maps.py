@@ -28,8 +28,7 @@ from magfin.core.errors import MagfinError
 from magfin.core.jsonutil import clean
 from magfin.design.families import DESIGN_PARAMETERS, design_family
 from magfin.dynamics.equilibria import analyse
-from magfin.physics.model import Model
-from magfin.physics.symmetric import critical_ratio
+from magfin.physics.model import Model, critical_ratio
 from magfin.studies.continuation import continue_fixed_points
 from magfin.studies.stabilitymap import CodimOneCurve, StabilityMap, stability_map
 

@@ -16,8 +16,7 @@ from numpy.typing import NDArray
 from magfin.core.errors import MagfinError
 from magfin.dynamics.equilibria import FixedPoint, analyse, fixed_points, fppoly3
 from magfin.physics.energetics import potential
-from magfin.physics.model import Model, force, force_derivative
-from magfin.physics.symmetric import critical_ratio
+from magfin.physics.model import Model, critical_ratio, force, force_derivative
 
 #: Fig. 2's three ratios, as multiples of the critical c/k = x0^5/8: the paper's design
 #: (c/k = 6.64e-12 m^5 = 0.531 critical) is "below"; "at" is critical; "above" is 1.5x critical.
