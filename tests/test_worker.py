@@ -108,3 +108,30 @@ def test_the_worker_forks_only_a_process_without_threads(tmp_path: Path) -> None
     assert got["worker_pid"]
 
 
+
+
+_CLI_FORKS = ("import json, sys\n"
+              "from magfin.paper import worker\n"
+              "seen = []\n"
+              "def record():\n"
+              "    seen.append(worker.start_method())\n"
+              "    raise KeyboardInterrupt  # stop the run as soon as its worker would start\n"
+              "worker._new_pool = record\n"
+              "from magfin.cli import main\n"
+              "code = 0\n"
+              "try:\n"
+              "    main(['reproduce', '--no-cache', '--out', sys.argv[1]])\n"
+              "except SystemExit as exc:\n"
+              "    code = exc.code\n"
+              "print(json.dumps({'seen': seen, 'code': code}))\n")
+
+
+def test_the_command_line_forks_its_worker(tmp_path: Path) -> None:
+    # when `magfin reproduce` starts its worker no other thread runs (its progress bar is drawn
+    # at each step, not by a thread), so on Linux the worker is forked with the modules loaded
+    done = subprocess.run([sys.executable, "-c", _CLI_FORKS, str(tmp_path / "out")],
+                          capture_output=True, text=True, timeout=300, check=True)
+    got = json.loads(done.stdout.strip().splitlines()[-1])
+    assert got["seen"] == ["fork" if sys.platform.startswith("linux") else "spawn"]
+    assert got["code"] == 130  # interrupted, as the stub does
+    assert not (tmp_path / "out").exists()

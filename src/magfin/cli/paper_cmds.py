@@ -86,14 +86,10 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from magfin.io.report_folder import check_report_target
-    from magfin.paper import worker
+    from magfin.paper.report import reproduce as run_reproduce
 
     design = paper_design() if design_file is None else load_design(design_file)
     check_report_target(out_dir, force=force)
-    from magfin.paper.report import reproduce as run_reproduce
-
-    # the second process starts now, with the report's modules loaded, before any thread
-    worker.prestart()
 
     stopped: list[int] = []
 
@@ -105,13 +101,16 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
     previous = signal.signal(signal.SIGTERM, terminate)
     err = Console(stderr=True)
     try:
+        # redrawn at each step, not by rich's refresh thread: with no thread running, the
+        # report's second process can be forked (magfin.paper.worker.start_method)
         with Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
-                      console=err, transient=True) as bar:
+                      console=err, transient=True, auto_refresh=False) as bar:
             task = bar.add_task("magfin reproduce", total=None)
 
             def step(event: ProgressEvent) -> None:
                 i, n, label = event.done, event.total, event.label
-                bar.update(task, description=f"[{i + 1}/{n}] {label}", completed=i, total=n)
+                bar.update(task, description=f"[{i + 1}/{n}] {label}", completed=i, total=n,
+                           refresh=True)
                 if not err.is_terminal:  # a log file gets one line per step instead of a bar
                     err.print(f"magfin reproduce [{i + 1}/{n}] {label}", highlight=False)
 
@@ -125,7 +124,6 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
         raise
     finally:
         signal.signal(signal.SIGTERM, previous)
-        worker.discard_prestarted()
     con = Console(soft_wrap=True)  # paths must stay whole for copying
     con.print(f"magfin reproduce: design '{design.name}' -> {result.out} "
               f"({result.seconds:.1f} s)")

@@ -31,10 +31,6 @@ from magfin.core.workers import die_with_parent
 from magfin.design import Design
 from magfin.paper.remote_steps import RemoteSection, Timed, section_files, timed_call
 
-#: A worker process started ahead of its :class:`Worker` (:func:`prestart`), which the next
-#: Worker takes.
-_prestarted: list[Pool] = []
-
 
 def start_method() -> str:
     """How the worker process starts: ``"fork"`` on Linux while this process runs no thread
@@ -53,39 +49,21 @@ def start_method() -> str:
 
 
 def _new_pool() -> Pool:
-    return multiprocessing.get_context(start_method()).Pool(1, initializer=die_with_parent,
-                                                            initargs=(os.getpid(),))
+    method = start_method()
+    if method == "fork":  # loaded once, here, for both processes
+        for name in SHARED_MODULES:
+            importlib.import_module(name)
+    return multiprocessing.get_context(method).Pool(1, initializer=die_with_parent,
+                                                    initargs=(os.getpid(),))
 
 
 #: Modules both processes import once the worker runs, beyond the report's own imports (each
 #: process's ``sys.modules`` after a run of the paper's design, compared): a forked worker finds
-#: them loaded when :func:`prestart` imports them first (~0.3 CPU-s not spent twice).
+#: them loaded when this process imports them before the fork (~0.3 CPU-s not spent twice).
 SHARED_MODULES = ("scipy.integrate", "scipy.interpolate", "scipy.ndimage",
                   "matplotlib.backends.backend_agg", "matplotlib.backends.backend_svg",
                   "magfin.plotting.render", "magfin.integrate.closed_loop",
                   "magfin.studies.orbit_sets", "magfin.dynamics.spectral")
-
-
-def prestart() -> None:
-    """Start the worker process now, for the next :class:`Worker` to take.
-
-    The command line calls this once it has imported the report's modules and before it starts
-    any thread (its progress bar): a forked worker (:func:`start_method`) then begins with them
-    loaded, while this process goes on to the first steps.
-    :func:`discard_prestarted` stops it if no Worker took it.
-    """
-    if not _prestarted:
-        if start_method() == "fork":
-            for name in SHARED_MODULES:
-                importlib.import_module(name)
-        _prestarted.append(_new_pool())
-
-
-def discard_prestarted() -> None:
-    """Stop a worker :func:`prestart` started that no :class:`Worker` took (a run the section
-    cache served whole, or one that failed before it needed the worker)."""
-    while _prestarted:
-        _prestarted.pop().terminate()
 
 
 @dataclass
@@ -126,7 +104,7 @@ class Worker:
 
     def _start(self) -> Pool:
         if self._pool is None:
-            self._pool = _prestarted.pop() if _prestarted else _new_pool()
+            self._pool = _new_pool()
             # the processes it started: a pool replaces a worker that dies and never finishes
             # the task that worker had, so get() watches these
             self._workers = list(getattr(self._pool, "_pool", []))
