@@ -7,7 +7,12 @@ install step filled). CPU-seconds are those of the command and every process it 
 baseline, measured in the same session, is a fresh interpreter that only imports magfin, numpy,
 scipy and matplotlib: the floor any command pays. The matplotlib font cache is left as it is
 (it is built once per machine).
-Run: .venv/bin/python benchmarks/bench_reproduce.py [REPEATS]
+With ``--against SRC`` (the ``src`` folder of another checkout, its kernels built there with
+``PYTHONPATH=SRC python -m magfin.integrate.warm``), each repeat also runs that version
+(``PYTHONPATH=SRC``), alternated with this one in the same minutes, and prints both and the
+ratio of each pair: the host's speed swings, so compare runs taken side by side. A fixed
+pure-Python loop timed before each pair shows how fast the host was.
+Run: .venv/bin/python benchmarks/bench_reproduce.py [REPEATS] [--against SRC]
 """
 
 from __future__ import annotations
@@ -24,19 +29,57 @@ from pathlib import Path
 TARGET = 10.0  # s, issue 26: "reproduce cold in under 10 s wall on 2 cores"
 
 
-def timed(argv: list[str]) -> tuple[float, float]:
-    """(wall s, CPU-s of the command and its children)."""
+def timed(argv: list[str], src: str | None = None) -> tuple[float, float]:
+    """(wall s, CPU-s of the command and its children); ``src``: import magfin from there."""
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    if src is not None:
+        env["PYTHONPATH"] = src
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                   env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+                   env=env)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
+def probe() -> float:
+    """CPU-s of a fixed pure-Python loop (2.4-2.6 s on this machine when it is quiet)."""
+    c0 = time.process_time()
+    s = 0
+    for i in range(30_000_000):
+        s += i
+    return time.process_time() - c0
+
+
+def against(repeats: int, src: str) -> None:
+    """This version and the one in ``src``, alternated, ``repeats`` pairs."""
+    py = sys.executable
+    print(f"cores available: {os.cpu_count()}; against {src}")
+    ratios = []
+    for _ in range(repeats):
+        host = probe()
+        pair = []
+        for where in (src, None):
+            with tempfile.TemporaryDirectory() as tmp:
+                pair.append(timed([py, "-m", "magfin", "reproduce", "--no-cache", "--out",
+                                   str(Path(tmp) / "results")], where))
+        (bw, bc), (nw, nc) = pair
+        ratios.append(nw / bw)
+        print(f"host loop {host:5.2f} CPU-s | other {bw:6.2f} s {bc:6.2f} CPU-s | this "
+              f"{nw:6.2f} s {nc:6.2f} CPU-s | this/other {nw / bw:.2f} wall, {nc / bc:.2f} CPU")
+    print(f"this/other wall: {min(ratios):.2f}-{max(ratios):.2f} over {repeats} pairs")
+
+
 def main() -> None:
-    repeats = int(sys.argv[1]) if len(sys.argv) > 1 else 2
+    args = sys.argv[1:]
+    if "--against" in args:
+        i = args.index("--against")
+        src = args[i + 1]
+        del args[i:i + 2]
+        against(int(args[0]) if args else 3, src)
+        return
+    repeats = int(args[0]) if args else 2
     py = sys.executable
     base = min((timed([py, "-c", "import magfin, numpy, scipy.integrate, matplotlib.pyplot"])
                 for _ in range(repeats)), key=lambda r: r[0])
