@@ -44,7 +44,8 @@ def timed(argv: list[str], src: str | None = None) -> tuple[float, float]:
 
 
 def probe() -> float:
-    """CPU-s of a fixed pure-Python loop (2.4-2.6 s on this machine when it is quiet)."""
+    """CPU-s of a fixed pure-Python loop: the same work each time, so its time shows the host's
+    speed at that moment."""
     c0 = time.process_time()
     s = 0
     for i in range(30_000_000):
