@@ -3,13 +3,12 @@
 A reproduction has two kinds of step: those that build on the running report's state (Table 1,
 Figs. 1-5, the backbone, the stability map) and those that are a function of the design alone
 (the closed-loop runs and the coil sizing, the controllers compared, the force laws, the fin in
-water, the tolerances, the controller as firmware). The second kind runs in one worker process
-("spawn": a clean interpreter), which computes each section, draws its figure into a staging
-folder and returns the section's blocks and rows; the first process, when it reaches the step,
-moves the files into the report and records the rest. The worker is started only for the steps
-that the section cache (:mod:`magfin.paper.section_cache`) does not already hold.
-
-:class:`magfin.paper.worker.Worker` runs them and shares them out between the two processes.
+water, the tolerances, the controller as firmware). The second kind is queued for a worker
+process (:class:`magfin.paper.worker.Worker`, which shares the queue out between the two
+processes), which computes each section, draws its figure into a staging folder and returns the
+section's blocks and rows; the first process, when it reaches the step, moves the files into
+the report and records the rest. The worker is started only for the steps that the section
+cache (:mod:`magfin.paper.section_cache`) does not already hold.
 
 Each result carries the CPU-seconds and wall time spent on it and where it ran, so that the
 report's timings say where the time went in both processes.
