@@ -29,7 +29,6 @@ sources (:mod:`magfin.integrate.closed_loop_laws`, :mod:`magfin.integrate.dop853
 changed, so that an edit there is compiled in.
 """
 
-
 from __future__ import annotations
 
 import time
@@ -46,7 +45,6 @@ from magfin.integrate import aot
 from magfin.integrate.closed_loop_laws import (
     BUDGET,
     CONTACT,
-    FINISHED,
     TOO_SMALL,
     KernelLaw,
     acceleration_pack,
@@ -55,10 +53,6 @@ from magfin.integrate.closed_loop_laws import (
 from magfin.physics.model import Model
 
 FloatArray = NDArray[np.float64]
-
-__all__ = ["BUDGET", "CONTACT", "FINISHED", "TOO_SMALL", "ClosedLoopSolution",
-           "integrate_closed_loop", "qualifies", "solver", "warm"]
-
 
 def solver() -> Callable[..., Any]:
     """The closed-loop kernel a run calls: the ahead-of-time module's

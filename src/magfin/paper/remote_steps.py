@@ -47,9 +47,6 @@ class RemoteSection:
         File stem of its figure.
     what : str
         What its files hold, for the report's file list.
-    remote : bool
-        Compute it in the second process (else in the first, when its step comes: the split
-        that balances the two processes' CPU-seconds, ``benchmarks/bench_reproduce.py``).
     heading : str
         The section's heading where it says it was not computed (a design it refuses).
     """
@@ -60,7 +57,6 @@ class RemoteSection:
     stem: str
     figure: str
     what: str
-    remote: bool = True
     heading: str = ""
 
 

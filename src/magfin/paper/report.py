@@ -429,9 +429,8 @@ def report_steps(run: RunState, worker: Worker) -> list[tuple[str, Callable[[], 
           for s in FIGURE_SPECS if s.name != "fig6"],
         ("backbone table", lambda: backbone_section(run)),
         ("stability map and forced response", lambda: dynamics_section(run)),
-        *[(s.label, lambda s=s: _remote(run, worker, s)) for s in SECTIONS if not s.remote],
         (CONTROL_STEP, lambda: control_section(run, controlled(CONTROL_STEP))),
-        *[(s.label, lambda s=s: _remote(run, worker, s)) for s in SECTIONS if s.remote],
+        *[(s.label, lambda s=s: _remote(run, worker, s)) for s in SECTIONS],
         ("assumptions", lambda: _assumptions(run)),
     ]
 

@@ -66,6 +66,10 @@ SHARED_MODULES = ("scipy.integrate", "scipy.interpolate", "scipy.ndimage",
                   "magfin.studies.orbit_sets", "magfin.dynamics.spectral")
 
 
+#: A queued call: (label, function, its arguments).
+_Call = tuple[str, Callable[..., Timed], tuple[Any, ...]]
+
+
 @dataclass
 class _Deferred:
     """A call an inline worker makes when its result is asked for."""
@@ -96,7 +100,7 @@ class Worker:
         self._workers: list[Any] = []
         self.pending: dict[str, AsyncResult[Timed] | _Deferred] = {}
         # calls not yet given to the worker, in order; the worker has at most one at a time
-        self._queue: deque[tuple[str, Callable[..., Timed], tuple[Any, ...]]] = deque()
+        self._queue: deque[_Call] = deque()
         self._busy = False
         self._lock = threading.Lock()
         # calls this process took back and computed: their result or what they raised
@@ -134,19 +138,16 @@ class Worker:
             self._busy = False
             self._feed()
 
-    def _take_back(self, label: str | None) -> tuple[str, Callable[..., Timed],
-                                                     tuple[Any, ...]] | None:
-        """Remove ``label``'s call from the queue, or (None) the queue's last one; holding the
-        lock."""
-        if label is None:
-            return self._queue.pop() if self._queue else None
+    def _take_back(self, label: str) -> _Call | None:
+        """Remove ``label``'s call from the queue if the worker has not started it (holding the
+        lock)."""
         for i, item in enumerate(self._queue):
             if item[0] == label:
                 del self._queue[i]
                 return item
         return None
 
-    def _compute_here(self, item: tuple[str, Callable[..., Timed], tuple[Any, ...]]) -> None:
+    def _compute_here(self, item: _Call) -> None:
         label, function, args = item
         try:
             self._here[label] = replace(function(*args), here=True)
@@ -178,11 +179,7 @@ class Worker:
             The design.
         """
         for spec in specs:
-            args = (spec, design, str(self.staging))
-            if spec.remote:
-                self._submit(spec.label, section_files, *args)
-            else:
-                self.pending[spec.label] = _Deferred(section_files, args)
+            self._submit(spec.label, section_files, spec, design, str(self.staging))
 
     def get(self, label: str) -> Timed | None:
         """The result submitted under ``label``, or None if none was: computed here if the
@@ -215,10 +212,11 @@ class Worker:
                         return None
                     if isinstance(pending, _Deferred):
                         return pending.result()
-                    # the worker has it: compute what it has not started instead of waiting
-                    item = None if pending.ready() else self._take_back(None)
-                    if item is None:
+                    # the worker has it: compute what it has not started (the queue's last
+                    # call) instead of waiting
+                    if pending.ready() or not self._queue:
                         break
+                    item = self._queue.pop()
             self._compute_here(item)
         if label in self._here:
             result = self._here.pop(label)
@@ -249,7 +247,7 @@ class Worker:
         -------
         bool
         """
-        return not isinstance(self.pending.get(label, _Deferred(timed_call, ())), _Deferred)
+        return isinstance(self.pending.get(label), AsyncResult)
 
     def terminate(self) -> None:
         """Stop the worker at once (a failed or interrupted run)."""
@@ -259,9 +257,8 @@ class Worker:
             return
         if any(w.exitcode is not None for w in self._workers):
             # a worker that died may hold the task queue's lock, and Pool.terminate() would
-            # wait for it for ever: stop the processes themselves (the pool's threads are
-            # daemons)
-            # first stop the pool replacing the processes it loses, then stop them
+            # wait for it for ever: stop the pool replacing the processes it loses, then the
+            # processes themselves (the pool's threads are daemons)
             handler = getattr(self._pool, "_worker_handler", None)
             if handler is not None:
                 handler._state = multiprocessing.pool.TERMINATE
@@ -286,7 +283,7 @@ class Worker:
             return
         with self._lock:
             self._queue.clear()  # calls nobody asked for (a failed run): not started
-        if all(p.ready() for p in self.pending.values() if not isinstance(p, _Deferred)):
+        if all(p.ready() for p in self.pending.values() if isinstance(p, AsyncResult)):
             self.terminate()
             self._pool = None
             return
