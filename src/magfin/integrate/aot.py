@@ -187,8 +187,8 @@ def _function(name: str, folder: Path | None) -> Any:
 
 @contextmanager
 def jit_only() -> Iterator[None]:
-    """Within the block, :func:`serial_kernel` returns None: runs use the JIT kernel (to fill
-    numba's cache with it, or to compare the two).
+    """Within the block, :func:`serial_kernel` and :func:`closed_loop_kernel` return None: runs
+    use the JIT kernels (to fill numba's cache with them, or to compare the two).
 
     Returns
     -------

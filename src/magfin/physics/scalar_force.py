@@ -13,14 +13,14 @@ import math
 from collections.abc import Callable
 
 
-def scalar_force_derivative(terms: tuple[tuple[float, float, float], ...] | None, k: float,
+def scalar_force_derivative(terms: tuple[tuple[float, float, float], ...], k: float,
                             x: float, order: int) -> float | None:
     """d^n/dx^n of F(x) = sum_i f_i(x) - k x at one position, as
     :meth:`magfin.physics.forcelaw.PowerLaw.force` computes each term.
 
     Parameters
     ----------
-    terms : tuple of (float, float, float) or None
+    terms : tuple of (float, float, float)
         (x_i m, c_i N m^alpha kg^-1, alpha_i) of each magnet term
         (:attr:`magfin.physics.model.Model.power_terms`).
     k : float, s^-2
@@ -38,7 +38,7 @@ def scalar_force_derivative(terms: tuple[tuple[float, float, float], ...] | None
     """
     out = 0.0
     sign_power = order + 1
-    for p, c, alpha in terms or ():
+    for p, c, alpha in terms:
         d = x - p
         if c == 0:
             continue  # the law's zeros
