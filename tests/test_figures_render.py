@@ -147,9 +147,10 @@ def test_plain_powers_are_matplotlibs_labels_in_plain_text(scale: str, kw: dict[
 
 
 @pytest.mark.parametrize("alpha", [255, 128])
-def test_png_bytes_decode_to_the_pixels(alpha: int) -> None:
+@pytest.mark.parametrize("height", [37, 64, 129])  # within one block of rows, one, across three
+def test_png_bytes_decode_to_the_pixels(alpha: int, height: int) -> None:
     rng = np.random.default_rng(3)
-    rgba = rng.integers(0, 256, size=(37, 53, 4), dtype=np.uint8)
+    rgba = rng.integers(0, 256, size=(height, 53, 4), dtype=np.uint8)
     rgba[..., 3] = alpha
     rgba[5, 7, 3] = 255
     image = Image.open(io.BytesIO(png_bytes(rgba, 300.0)))

@@ -57,7 +57,16 @@ def _lopsided(paper: Design) -> Design:
     return paper.replace(magnets=tuple(mags))
 
 
-DESIGNS = {"repelling": _repelling, "mixed": _mixed, "biased": _biased, "lopsided": _lopsided}
+def _outer_repelling(paper: Design) -> Design:
+    """The paper's pair and two repelling magnets at -+20 mm: F''' > 0 still (the fast search,
+    proven by third_derivative_positive), though two terms repel."""
+    outer = tuple(dataclasses.replace(m, position=2 * m.position, polarity=-1)
+                  for m in paper.magnets)
+    return paper.replace(magnets=paper.magnets + outer)
+
+
+DESIGNS = {"repelling": _repelling, "mixed": _mixed, "biased": _biased, "lopsided": _lopsided,
+           "outer_repelling": _outer_repelling}
 
 
 @pytest.mark.parametrize("name", list(DESIGNS))
@@ -99,6 +108,8 @@ def test_odd_designs_against_analyse(paper: Design, name: str) -> None:
         assert q["saddle_left"]["count"] == 0 and q["saddle_right"]["count"] > 0
     if name in ("repelling", "mixed", "biased"):
         assert r.settings["general_search_builds"] > 0
+    if name == "outer_repelling":  # every build proven to have F''' > 0: the fast search
+        assert r.settings["general_search_builds"] == 0
 
 
 @pytest.mark.parametrize("name", ["repelling", "mixed", "lopsided"])
@@ -237,3 +248,34 @@ def test_exact_law_shape_spreads_against_analyse(paper: Design, shape: list[str]
                     abs(r.outputs["barrier"][j] / an.barrier - 1))
     assert centers > 15
     assert worst < 1e-7
+
+
+def test_the_proof_of_a_rising_curvature_is_sound(paper: Design) -> None:
+    """third_derivative_positive against F''' sampled on 40,001 points of each build's domain
+    (Builds.deriv: the force laws' own derivatives, not the proof's closed form). 400 builds
+    of the four-magnet design, the outer magnets' strength 0.02 to 1000 times the inner ones' and
+    their positions 12 to 30 mm out: where the proof says F''' > 0 the samples' minimum is > 0
+    (the proof is never wrong), it says so for most builds with weak outer magnets, and both
+    outcomes occur."""
+    from magfin.studies.tolerance_builds import Builds, Nominal
+    from magfin.studies.tolerance_roots import third_derivative_positive
+
+    nominal = Nominal.of(_outer_repelling(paper))
+    rng = np.random.default_rng(11)
+    n = 400
+    strength = np.exp(rng.uniform(np.log(0.02), np.log(1000.0), n))
+    gap = rng.uniform(0.012, 0.030, n)
+    scale = np.column_stack([np.ones(n), np.ones(n), strength, strength])
+    pos = np.column_stack([np.full(n, -0.01), np.full(n, 0.01), -gap, gap])
+    b = Builds(nominal, k=np.full(n, nominal.k), scale=scale, pos=pos,
+               contact=np.tile(nominal.contact, (n, 1)), gamma=np.zeros(n), drag=np.zeros(n),
+               mass=np.full(n, nominal.mass), kf_scale=np.ones(n))
+    rows = np.arange(n)
+    proven = third_derivative_positive(b, rows)
+    lo, hi = b.domain(rows)
+    s = (np.cos(np.linspace(np.pi, 0.0, 40_001)) + 1) / 2
+    xs = lo[:, None] + (hi - lo)[:, None] * s[None, :]
+    lowest = np.min(b.deriv(xs, np.broadcast_to(rows[:, None], xs.shape), 3), axis=1)
+    assert np.all(lowest[proven] > 0)
+    assert 0.2 * n < proven.sum() < n and (lowest <= 0).sum() > 0.1 * n
+    assert proven[strength < 0.1].mean() > 0.9

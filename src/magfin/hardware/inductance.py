@@ -26,7 +26,7 @@ The pair is in series with its coils wound anti-parallel, so their mutual flux s
 from __future__ import annotations
 
 import math
-from functools import cache
+from functools import cache, lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -63,8 +63,10 @@ def radial_mean(winding: Winding, k: FloatArray) -> FloatArray:
     ndarray, m
         The shape of ``k``.
     """
-    a1, a2 = winding.inner_radius, winding.outer_radius
+    return _radial_mean(winding.inner_radius, winding.outer_radius, k)
 
+
+def _radial_mean(a1: float, a2: float, k: FloatArray) -> FloatArray:
     def big_f(x: FloatArray) -> FloatArray:
         # F(x) = int_0^x t J1 dt; its series x^3/6 - x^5/80 + x^7/2688 avoids the cancellation of
         # int J0 - x J0 at small x
@@ -105,12 +107,24 @@ def self_inductance(winding: Winding, *, k_max: float | None = None) -> float:
     w, h, a1, a2 = winding.width, winding.length, winding.inner_radius, winding.outer_radius
     top = 400.0 / min(w, h, a2) if k_max is None else check_finite("k_max", k_max,
                                                                      positive=True, unit="1/m")
+    return MU_0 * math.pi * winding.n**2 * _self_integral(a1, a2, h, top)
+
+
+# The integrals depend on the section alone, not on the turns (L = N^2 times them): a coil sized
+# by its turns (magfin.studies.solenoid tries one section with many) computes each once.
+_SECTIONS_KEPT = 256
+
+
+@lru_cache(_SECTIONS_KEPT)
+def _self_integral(a1: float, a2: float, h: float, top: float) -> float:
+    """int_0^inf s(k)^2 zeta(k) dk (m^3) of the section a1..a2 by h, to ``top`` and the tail."""
+    w = a2 - a1
     k, wk = _panels(top, math.pi / (2 * a2))
     kh = k * h
     zeta = 2 / kh - 2 * (-np.expm1(-kh)) / kh**2
-    body = float(np.sum(wk * radial_mean(winding, k) ** 2 * zeta))
+    body = float(np.sum(wk * _radial_mean(a1, a2, k) ** 2 * zeta))
     tail = 2 * (a1 + a2) / (3 * math.pi * w * w * h * top**3)
-    return MU_0 * math.pi * winding.n**2 * (body + tail)
+    return body + tail
 
 
 def coaxial_mutual_inductance(winding: Winding, distance: float) -> float:
@@ -137,11 +151,18 @@ def coaxial_mutual_inductance(winding: Winding, distance: float) -> float:
     # like the self-inductance's, and the same panels serve
     top = 40.0 / gap if gap > 0 else 400.0 / min(winding.width, h)
     top = min(top, 400.0 / min(winding.width, h, winding.outer_radius))
-    k, wk = _panels(top, math.pi / (2 * winding.outer_radius))
+    return MU_0 * math.pi * winding.n**2 * _mutual_integral(
+        winding.inner_radius, winding.outer_radius, h, gap, top)
+
+
+@lru_cache(_SECTIONS_KEPT)
+def _mutual_integral(a1: float, a2: float, h: float, gap: float, top: float) -> float:
+    """int_0^top s(k)^2 exp(-kD) (2 sinh(kh/2)/(kh))^2 dk (m^3), D = h + gap."""
+    k, wk = _panels(top, math.pi / (2 * a2))
     half = k * h / 2
     # exp(-kD) (2 sinh(kh/2)/(kh))^2 written without overflow: exp(-k gap) (1 - e^{-kh})^2/(kh)^2
     z12 = np.exp(-k * gap) * (-np.expm1(-2 * half)) ** 2 / (2 * half) ** 2
-    return MU_0 * math.pi * winding.n**2 * float(np.sum(wk * radial_mean(winding, k) ** 2 * z12))
+    return float(np.sum(wk * _radial_mean(a1, a2, k) ** 2 * z12))
 
 
 def pair_inductance(pair: CoilPair) -> float:

@@ -27,6 +27,8 @@ from magfin.plotting.style import style
 
 #: zlib level of the PNG.
 PNG_COMPRESSION = 1
+#: Rows of pixels :func:`png_bytes` copies and deflates at a time.
+_PNG_ROWS = 64
 
 
 def _obstacles(ax: Axes, renderer: RendererBase) -> list[Bbox]:
@@ -112,8 +114,17 @@ def png_bytes(rgba: np.ndarray, dpi: float) -> bytes:
     height, width, _ = rgba.shape
     opaque = bool(np.all(rgba[..., 3] == 255))
     channels = 3 if opaque else 4
-    raw = np.zeros((height, 1 + channels * width), dtype=np.uint8)  # column 0: filter type 0
-    raw[:, 1:] = rgba[..., :channels].reshape(height, channels * width)
+    # the rows with their filter byte (column 0: type 0), a block of rows at a time: the block
+    # stays in cache between the copy and the deflate (the whole image at once costs twice)
+    block = np.zeros((_PNG_ROWS, 1 + channels * width), dtype=np.uint8)
+    pixels = block[:, 1:].reshape(_PNG_ROWS, width, channels)
+    deflate = zlib.compressobj(PNG_COMPRESSION)
+    parts = []
+    for top in range(0, height, _PNG_ROWS):
+        n = min(_PNG_ROWS, height - top)
+        pixels[:n] = rgba[top:top + n, :, :channels]
+        parts.append(deflate.compress(block[:n].data))
+    parts.append(deflate.flush())
     per_metre = round(dpi / 0.0254)
     software = f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"
     return b"".join((
@@ -121,7 +132,7 @@ def png_bytes(rgba: np.ndarray, dpi: float) -> bytes:
         _chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2 if opaque else 6, 0, 0, 0)),
         _chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1)),
         _chunk(b"tEXt", b"Software\0" + software.encode("latin-1")),
-        _chunk(b"IDAT", zlib.compress(raw.tobytes(), PNG_COMPRESSION)),
+        _chunk(b"IDAT", b"".join(parts)),
         _chunk(b"IEND", b"")))
 
 

@@ -47,6 +47,9 @@ _GL_X, _GL_W = (_GL_X + 1) / 2, _GL_W / 2
 SCAN_POINTS = 801
 #: Builds scanned together by the general search (bounds its (rows, SCAN_POINTS) arrays).
 SCAN_CHUNK = 2048
+#: Cells of :func:`third_derivative_positive`'s bound on F''' (Chebyshev-spaced; a cell in the
+#: middle is ~2.5 % of the domain, across which a term of the paper's design changes by ~1.4x).
+PROOF_CELLS = 64
 _CASCADE = 3
 
 
@@ -205,11 +208,59 @@ def fast_rows(b: Builds, rows: NDArray[np.intp]) -> NDArray[np.bool_]:
         strength[:, n.left] -= n.bias
         strength[:, n.right] += n.bias
         ok = np.all(strength > 0, axis=1)
+        if not np.all(ok):  # a repelling term: F''' > 0 may hold still, proven cell by cell
+            ok[~ok] = third_derivative_positive(b, rows[~ok])
     else:
         ok = np.ones(rows.size, dtype=bool)
         for s in np.linspace(0.02, 0.98, 25):
             ok &= b.deriv(lo + s * (hi - lo), rows, 3) > 0
     return np.asarray(ok & (b.deriv(lo, rows, 0) < 0) & (b.deriv(hi, rows, 0) > 0))
+
+
+def third_derivative_positive(b: Builds, rows: NDArray[np.intp]) -> NDArray[np.bool_]:
+    """Whether F''' > 0 on each build's whole domain, proven for power laws (every magnet's law
+    a :class:`~magfin.physics.forcelaw.PowerLaw`), repelling terms and a bias included.
+
+    F''' = sum_t S_t (alpha_t)_3 |x - x_t|^-(alpha_t + 3) (the spring adds nothing), S_t a
+    term's strength, of either sign. Every magnet lies outside the domain, so each term is
+    monotone on it, and on a cell [a, c] it lies between its values at a and c: F''' on the
+    cell is at least the sum of each term's smaller end value. The cells are
+    :data:`PROOF_CELLS`, Chebyshev-spaced like the general scan (the terms vary fastest next
+    to the magnets). The bound must exceed 1e-12 of the summed magnitudes of the values it adds,
+    far above its rounding (a few ulp of each). A build for which it fails is not shown to have
+    F''' <= 0 anywhere: it goes to the general search, which finds the zeros of F'''.
+
+    Parameters
+    ----------
+    b : Builds
+        The builds' composed constants (power laws, no shape banks).
+    rows : ndarray of int
+        The builds to test.
+
+    Returns
+    -------
+    ndarray of bool, shape (len(rows),)
+        True where the bound proves F''' > 0 on the whole domain.
+    """
+    n = b.nominal
+    lo, hi = b.domain(rows)
+    s = (np.cos(np.linspace(np.pi, 0.0, PROOF_CELLS + 1)) + 1) / 2
+    nodes = lo[:, None] + (hi - lo)[:, None] * s[None, :]
+    nodes[:, 0], nodes[:, -1] = lo, hi
+    terms = [(b.scale[rows, t] * float(w.c), b.pos[rows, t], float(w.alpha))
+             for t, w in enumerate(n.laws) if isinstance(w, PowerLaw)]
+    if n.bias != 0:  # -b at the left magnet, +b at the right (Builds.deriv)
+        bias = np.full(rows.size, n.bias)
+        terms += [(-bias, b.pos[rows, n.left], n.alpha), (bias, b.pos[rows, n.right], n.alpha)]
+    low = np.zeros((rows.size, PROOF_CELLS))
+    size = np.zeros((rows.size, PROOF_CELLS))
+    for strength, pos, alpha in terms:
+        v = (strength * alpha * (alpha + 1) * (alpha + 2))[:, None] \
+            * np.abs(nodes - pos[:, None]) ** -(alpha + 3)
+        end = np.minimum(v[:, :-1], v[:, 1:])  # the term's smaller value on each cell
+        low += end
+        size += np.abs(end)
+    return np.asarray(np.all(low > 1e-12 * size, axis=1))
 
 
 def fixed_points(b: Builds, rows: NDArray[np.intp], guess: dict[str, float] | None = None,
