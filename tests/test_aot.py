@@ -252,6 +252,29 @@ def test_aot_closed_loop_is_the_jit_one(design: str, name: str, aot_folder: Path
     assert compiled.events == jit.events
 
 
+@pytest.mark.parametrize("design", list(CONTROL_DESIGNS))
+def test_aot_free_run_is_the_jit_one(design: str, aot_folder: Path, tmp_path: Path,
+                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    # simulate() without forcing (the law FREE), released near the right saddle (or contact)
+    from magfin.dynamics.simulate import simulate
+
+    model = CONTROL_DESIGNS[design]().model()
+    an = analyse(model)
+    assert an.center is not None
+    right = contact_positions(model, DEFAULT_CONTACT)[1]
+    edge = min(an.saddle_right.x, right) if an.saddle_right is not None else right
+    x0 = an.center.x + 0.9 * (edge - an.center.x)
+    monkeypatch.setattr(aot, "FOLDER", aot_folder)
+    assert aot.closed_loop_kernel() is not None
+    compiled = simulate(model, x0, 0.0, 1.0, detect_escape=False)
+    monkeypatch.setattr(aot, "FOLDER", tmp_path)  # no module there: the JIT kernel
+    assert aot.closed_loop_kernel() is None
+    jit = simulate(model, x0, 0.0, 1.0, detect_escape=False)
+    for field in ("t", "x", "v"):
+        np.testing.assert_array_equal(getattr(compiled, field), getattr(jit, field), field)
+    assert compiled.events == jit.events and compiled.nfev == jit.nfev
+
+
 _CONTROL = ("import json, sys\n"
             "from pathlib import Path\n"
             "from magfin.integrate import aot\n"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -83,3 +85,62 @@ def test_step_budget_ends_a_run_with_an_error(model: Model,
         run_pid(model, 2e-3, 2e-3, mass=1e-3)
     monkeypatch.setenv("MAGFIN_MAX_STEPS", "1e5")
     assert simulate(model, 2e-3, 0.0, 10.0).t[-1] == 10.0
+
+
+def _designs() -> dict[str, Model]:
+    from dataclasses import replace
+
+    from magfin.design.files import load_design, paper_design
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
+    paper = paper_design()
+    outer = tuple(replace(m, position=2 * m.position, polarity=-1) for m in paper.magnets)
+    return {
+        "paper": paper.model(),
+        "pet_fin in water (drag)": load_design(root / "pet_fin.toml").model(),
+        "lopsided, biased, damped": paper.override(x2=0.0115, damping_ratio=0.1,
+                                                   bias=2e-10).model(),
+        "four magnets, two repelling": paper.replace(magnets=paper.magnets + outer).model(),
+    }
+
+
+@pytest.mark.parametrize("name", list(_designs()))
+@pytest.mark.parametrize("case", ["inside", "near the separatrix", "into contact"])
+def test_the_compiled_free_run_is_scipys(name: str, case: str) -> None:
+    """A run without forcing goes through the compiled DOP853 (the law FREE); with a forcing
+    that is zero it goes through scipy's solve_ivp: the same method, tableau and step control,
+    so the two differ by rounding and an occasional different step. At rtol 1e-12 over 2 s
+    (tens of periods) each is within ~1e-12 of the amplitude per period of the truth: 1e-10 of
+    the gap bounds their difference (measured: ~3e-14 m). Released at rest halfway to the
+    nearer of the saddle and the contact, at 0.95 of the way, and thrown from the center with
+    four times the energy to reach the right contact, the drag's loss added (the contact's time
+    and state agree too)."""
+    from magfin.dynamics.equilibria import analyse
+    from magfin.dynamics.simulate import DEFAULT_CONTACT
+    from magfin.physics.contact import contact_positions
+    from magfin.physics.energetics import potential
+
+    model = _designs()[name]
+    an = analyse(model)
+    assert an.center is not None
+    xc = an.center.x
+    right = contact_positions(model, DEFAULT_CONTACT)[1]
+    edge = min(an.saddle_right.x, right) if an.saddle_right is not None else right
+    # the highest potential between the center and the right contact: what a throw must clear
+    rise = float(np.max(potential(model, np.linspace(xc, right, 4001))) - potential(model, xc))
+    x0, v0 = {"inside": (xc + 0.5 * (edge - xc), 0.0),
+              "near the separatrix": (xc + 0.95 * (edge - xc), 0.0),
+              # the quadratic drag takes exp(-2 drag s) of the kinetic energy over a distance s
+              "into contact": (xc, 2 * math.sqrt(2 * rise) * math.exp(model.drag * (right - xc)))
+              }[case]
+    fast = simulate(model, x0, v0, 2.0, detect_escape=False)
+    slow = simulate(model, x0, v0, 2.0, detect_escape=False, forcing=lambda t, x, v: 0.0)
+    gap = model.domain[1] - model.domain[0]
+    assert [e.kind for e in fast.events] == [e.kind for e in slow.events]
+    assert fast.x.size == slow.x.size
+    assert np.max(np.abs(fast.x - slow.x)) < 1e-10 * gap
+    assert np.max(np.abs(fast.v - slow.v)) < 1e-8 * np.max(np.abs(slow.v))
+    for a, b in zip(fast.events, slow.events, strict=True):
+        assert a.t == pytest.approx(b.t, rel=1e-9) and a.x == pytest.approx(b.x, abs=1e-10 * gap)
+    if case != "near the separatrix":  # from there a lopsided well spills over its lower side
+        assert (fast.contact is not None) == (case == "into contact")

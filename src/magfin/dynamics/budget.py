@@ -439,3 +439,23 @@ def solenoid_work(model: Model, damping_ratios: Sequence[float], n_starts: int,
         total = Work(steps=total.steps + w.steps, samples=max(total.samples, w.samples),
                      memory=max(total.memory, w.memory), blame=blame)
     return total
+
+
+class IntegrationError(MagfinError):
+    """The integrator could not advance (too stiff, or a step budget reached): never a silently
+    short trajectory.
+
+    Parameters
+    ----------
+    t : float, s
+        Time the integrator reached.
+    t_end : float, s
+        Time it was asked to reach.
+    message : str
+        The integrator's reason.
+    """
+
+    def __init__(self, t: float, t_end: float, message: str) -> None:
+        super().__init__("integration", f"stopped at t = {t:.6g} s of {t_end:.6g} s",
+                         f"a run the integrator can complete ({message}); a very stiff design "
+                         "(large k, gamma or gains) needs a shorter t_end or milder values")

@@ -4,7 +4,11 @@
 default, which keeps the energy of undamped runs to ~1e-10 relative over tens of periods) and stops
 when the fin magnet comes within the contact distance of a fixed magnet, where the dipole force is
 singular: the result then carries the contact's time and position instead of NaN. Crossing a
-saddle bounding the center's well outward is reported as an escape.
+saddle bounding the center's well outward is reported as an escape. A free run (no forcing, no
+escape to watch for) of a power-law model goes through the compiled copy of the same method
+(:mod:`magfin.integrate.closed_loop`, the law ``FREE``: scipy's tableau, step control, dense
+output and contact events), some 50 times faster; the two agree to ~1e-14 m
+(tests/test_simulate.py).
 
 :func:`simulate_batch` advances many initial conditions at once with a vectorised fixed-step
 classical Runge-Kutta scheme (4th order); contact freezes a trajectory where it touches. It is the
@@ -22,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from magfin.core.errors import MagfinError, check_finite
+from magfin.dynamics.budget import IntegrationError
 from magfin.dynamics.equilibria import analyse
 from magfin.physics.contact import Contact, contact_positions, contact_sides
 from magfin.physics.energetics import energy
@@ -177,26 +182,6 @@ def contact_events(model: Model, contact_distance: Contact) -> tuple[Any, Any]:
     return hit_left, hit_right
 
 
-class IntegrationError(MagfinError):
-    """The integrator could not advance (too stiff, or a step budget reached): never a silently
-    short trajectory.
-
-    Parameters
-    ----------
-    t : float, s
-        Time the integrator reached.
-    t_end : float, s
-        Time it was asked to reach.
-    message : str
-        The integrator's reason.
-    """
-
-    def __init__(self, t: float, t_end: float, message: str) -> None:
-        super().__init__("integration", f"stopped at t = {t:.6g} s of {t_end:.6g} s",
-                         f"a run the integrator can complete ({message}); a very stiff design "
-                         "(large k, gamma or gains) needs a shorter t_end or milder values")
-
-
 def integrate(fun: Callable[[float, NDArray[np.float64]], NDArray[np.float64] | Sequence[float]],
               y0: ArrayLike, t_end: float, *, t_eval: NDArray[np.float64],
               rtol: float, atol: float | NDArray[np.float64], events: list[Any] | None = None,
@@ -334,8 +319,11 @@ def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
         crossed.direction = 1  # type: ignore[attr-defined]
         events.append(crossed)
 
-    sol = integrate(scalar_rhs(model, forcing), [x0, v0], t_end, t_eval=te[te <= t_end],
-                    rtol=rtol, atol=atol, events=events)
+    sol = _compiled(model, x0, v0, t_end, te[te <= t_end], rtol, atol, contact_distance) \
+        if forcing is None and not saddles else None
+    if sol is None:
+        sol = integrate(scalar_rhs(model, forcing), [x0, v0], t_end, t_eval=te[te <= t_end],
+                        rtol=rtol, atol=atol, events=events)
     found: list[Event] = []
     end_state: NDArray[np.float64] | None = None
     for i, (tev, yev) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):
@@ -353,3 +341,19 @@ def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
         v = np.append(v, end_state[1])
     return Trajectory(t=t, x=x, v=v, energy=energy(model, x, v), events=tuple(found),
                       nfev=int(sol.nfev))
+
+
+def _compiled(model: Model, x0: float, v0: float, t_end: float, t_eval: NDArray[np.float64],
+              rtol: float, atol: float, contact_distance: Contact) -> Any:
+    """The free run on the compiled DOP853 (:mod:`magfin.integrate.closed_loop`, the law
+    ``FREE``): scipy's method, step sequence, dense output and contact events, in the shape of
+    scipy's result; None for a model it does not integrate (another force law), which scipy
+    runs."""
+    from magfin.integrate.closed_loop import integrate_closed_loop, qualifies
+    from magfin.integrate.closed_loop_laws import free_law
+
+    if not qualifies(model):
+        return None
+    return integrate_closed_loop(model, free_law(), np.array([x0, v0]), t_end, t_eval=t_eval,
+                                 rtol=rtol, atol=np.full(2, atol),
+                                 contact=contact_positions(model, contact_distance))

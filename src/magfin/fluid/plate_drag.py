@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -141,6 +142,12 @@ def strip_quadrature(a: float, b: float) -> tuple[FloatArray, FloatArray]:
     return nodes, weights
 
 
+#: Strip drags :func:`strip_drag` keeps: a design family (a continuation in the fin's thickness
+#: or the magnets' gap) rebuilds thousands of designs whose fin outline, and so drag, is one.
+_KEPT = 256
+
+
+@lru_cache(_KEPT)
 def strip_drag(length: float, magnet_position: float, width: float, amplitude: float, *,
                steady: float, extension: float = 0.0, chord: float = 0.0) -> StripDrag:
     """Quadratic drag of the fin strip by strip, each strip at its own KC, at magnet amplitude A.
@@ -168,6 +175,7 @@ def strip_drag(length: float, magnet_position: float, width: float, amplitude: f
     Returns
     -------
     StripDrag
+        The same (frozen) object for the same arguments: the last :data:`_KEPT` are kept.
     """
     a = check_finite("fluid.amplitude", amplitude, positive=True, unit="m")
     pieces = [(0.0, magnet_position, width), (magnet_position, length, width)]

@@ -39,8 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from magfin.dynamics.budget import Limits
-from magfin.dynamics.simulate import IntegrationError
+from magfin.dynamics.budget import IntegrationError, Limits
 from magfin.integrate import aot
 from magfin.integrate.closed_loop_laws import (
     BUDGET,

@@ -24,6 +24,7 @@ from magfin.integrate.closed_loop_laws import (
     ENERGY_N,
     FEEDFORWARD,
     FORCED,
+    FREE,
     LIN_N,
     LINEARIZING,
     PID,
@@ -173,4 +174,6 @@ def law_output(code: int, p: FloatArray, t: float, x: float, v: float, z: FloatA
         return _bias_start(p, t, x, v, z, dz)
     if code == FORCED:
         return _forced(p, t, x, v, z, dz)
+    if code == FREE:
+        return 0.0
     return math.nan

@@ -21,6 +21,7 @@ bias-start  b, T_ramp, T_release, E_release, has E_release, x_l, x_r, alpha, hol
             (0: none), then the unbiased V(x)'s terms, then the hold (energy) law's p
 forced      U / omega^2, 1 / omega, then the plant's acceleration pack in the phase tau
             (states: the shooting's variational columns; :mod:`magfin.integrate.shooting`)
+free        none: no control, the free run of :func:`magfin.dynamics.simulate.simulate`
 =========== ==============================================================================
 
 The model packs: acceleration ``k, gamma, drag, alpha, n, c_1..c_n, x_1..x_n`` (the magnets of
@@ -43,7 +44,7 @@ from magfin.physics.model import Model
 FloatArray = NDArray[np.float64]
 
 #: The law codes.
-PID, FEEDFORWARD, ENERGY, LINEARIZING, AFO, BIAS_START, FORCED = 1, 2, 3, 4, 5, 6, 7
+PID, FEEDFORWARD, ENERGY, LINEARIZING, AFO, BIAS_START, FORCED, FREE = 1, 2, 3, 4, 5, 6, 7, 8
 
 #: Status codes of the kernel's run: the end reached, a contact, a step below scipy's smallest,
 #: the step budget spent.
@@ -51,7 +52,7 @@ FINISHED, CONTACT, TOO_SMALL, BUDGET = 0, 1, -1, -2
 
 #: Internal states of each law (bias-start's hold law, the energy law, has none).
 N_STATES = {PID: 1, FEEDFORWARD: 1, ENERGY: 0, LINEARIZING: 0, AFO: 3, BIAS_START: 1,
-            FORCED: 6}
+            FORCED: 6, FREE: 0}
 
 PID_N = 7  # length of the pid block (the feedforward's model pack follows it)
 ENERGY_N = 7
@@ -127,6 +128,16 @@ def potential_pack(model: Model) -> list[float] | None:
     e = 1.0 - (terms[0][1].alpha if terms else model.alpha)
     return [model.k, e, float(len(terms)), *(law.c / (law.alpha - 1) for _, law in terms),
             *(p for p, _ in terms), *(float(law.potential(-p)) for p, law in terms)]
+
+
+def free_law() -> KernelLaw:
+    """No control (u = 0): the plant alone, as :func:`magfin.dynamics.simulate.simulate` runs it.
+
+    Returns
+    -------
+    KernelLaw
+    """
+    return _law(FREE, [])
 
 
 def pid_law(center: float, amplitude: float, omega: float, phase: float, kp: float, ki: float,
