@@ -12,11 +12,13 @@ With ``--against SRC`` (the ``src`` folder of another checkout, its kernels buil
 (``PYTHONPATH=SRC``), alternated with this one in the same minutes, and prints both and the
 ratio of each pair: the host's speed swings, so compare runs taken side by side. A fixed
 pure-Python loop timed before each pair shows how fast the host was.
-Run: .venv/bin/python benchmarks/bench_reproduce.py [REPEATS] [--against SRC]
+With ``--design FILE`` every run reproduces that design instead of the paper's.
+Run: .venv/bin/python benchmarks/bench_reproduce.py [REPEATS] [--against SRC] [--design FILE]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import resource
@@ -53,18 +55,22 @@ def probe() -> float:
     return time.process_time() - c0
 
 
-def against(repeats: int, src: str) -> None:
+def command(out: Path, design: str | None) -> list[str]:
+    """The ``reproduce --no-cache`` command line writing into ``out``."""
+    argv = [sys.executable, "-m", "magfin", "reproduce", "--no-cache", "--out", str(out)]
+    return argv + (["--design", design] if design is not None else [])
+
+
+def against(repeats: int, src: str, design: str | None) -> None:
     """This version and the one in ``src``, alternated, ``repeats`` pairs."""
-    py = sys.executable
-    print(f"cores available: {os.cpu_count()}; against {src}")
+    print(f"cores available: {os.cpu_count()}; against {src}; design {design or 'paper'}")
     ratios = []
     for _ in range(repeats):
         host = probe()
         pair = []
         for where in (src, None):
             with tempfile.TemporaryDirectory() as tmp:
-                pair.append(timed([py, "-m", "magfin", "reproduce", "--no-cache", "--out",
-                                   str(Path(tmp) / "results")], where))
+                pair.append(timed(command(Path(tmp) / "results", design), where))
         (bw, bc), (nw, nc) = pair
         ratios.append(nw / bw)
         print(f"host loop {host:5.2f} CPU-s | other {bw:6.2f} s {bc:6.2f} CPU-s | this "
@@ -73,14 +79,16 @@ def against(repeats: int, src: str) -> None:
 
 
 def main() -> None:
-    args = sys.argv[1:]
-    if "--against" in args:
-        i = args.index("--against")
-        src = args[i + 1]
-        del args[i:i + 2]
-        against(int(args[0]) if args else 3, src)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("repeats", nargs="?", type=int, default=None,
+                        help="runs (pairs with --against); default 2 (3 pairs)")
+    parser.add_argument("--against", metavar="SRC", help="another checkout's src folder")
+    parser.add_argument("--design", metavar="FILE", help="a design TOML (default: the paper's)")
+    args = parser.parse_args()
+    if args.against is not None:
+        against(args.repeats or 3, args.against, args.design)
         return
-    repeats = int(args[0]) if args else 2
+    repeats = args.repeats or 2
     py = sys.executable
     base = min((timed([py, "-c", "import magfin, numpy, scipy.integrate, matplotlib.pyplot"])
                 for _ in range(repeats)), key=lambda r: r[0])
@@ -89,14 +97,14 @@ def main() -> None:
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "results"
-            runs.append(timed([py, "-m", "magfin", "reproduce", "--no-cache", "--out",
-                               str(out)]))
+            runs.append(timed(command(out, args.design)))
             steps = json.loads((out / "summary.json").read_text())["cpu_seconds"]
     best = min(runs, key=lambda r: r[0])
     print(f"cores available: {os.cpu_count()}")
     print(f"baseline (fresh interpreter, imports only): {base[0]:6.2f} s wall, "
           f"{base[1]:6.2f} CPU-s")
-    print(f"magfin reproduce --no-cache, paper design:  {best[0]:6.2f} s wall, {best[1]:6.2f} "
+    print(f"magfin reproduce --no-cache, {args.design or 'paper design'}: {best[0]:6.2f} s wall, "
+          f"{best[1]:6.2f} "
           f"CPU-s (best of {repeats}: "
           + ", ".join(f"{w:.2f} s / {c:.2f} CPU-s" for w, c in runs) + ")")
     print(f"ratio to baseline: {best[0] / base[0]:5.1f}x wall; fraction of the {TARGET:g} s "
