@@ -240,3 +240,47 @@ def test_the_steps_that_ignore_the_coils_electrics_do_not_read_them(tmp_path: Pa
     # and it would see one: the winding's resistance reads the turns, the wire and copper
     _READS.clear()
     assert design.coil.resistance > 0 and {"turns", "wire_diameter", "resistivity"} <= _READS
+
+
+_CACHED_RUN = """
+import json, sys
+sys.path.insert(0, sys.argv[3])
+import pytest
+mp = pytest.MonkeyPatch()
+if sys.argv[2] == "first":
+    from conftest import cheap_report
+    cheap_report(mp)
+else:  # the report-level cuts alone: every section must come from the cache
+    from magfin.paper import report
+    mp.setattr(report, "FIGURE_SPECS", report.FIGURE_SPECS[:1])
+    mp.setattr(report, "start_control", lambda run, worker, **kw: None)
+    mp.setattr(report, "dynamics_section", lambda run: None)
+from magfin.cli import main
+try:
+    main(["reproduce", "--out", sys.argv[1]])
+except SystemExit as exc:
+    code = exc.code
+print(json.dumps({"code": code, "matplotlib": "matplotlib" in sys.modules,
+                  "scipy": "scipy" in sys.modules}))
+"""
+
+
+def test_a_run_the_cache_serves_whole_imports_neither_matplotlib_nor_scipy(
+        tmp_path: Path, cache_on: Path) -> None:
+    """The second run of a design, every section from the cache, in a fresh interpreter: it
+    imports neither matplotlib nor scipy (half of a cached run's ~1.3 CPU-s at 0.8.1), so the
+    figure makers and the coil's Bessel integrals load only where a section is computed."""
+    import os
+    import subprocess
+    import sys
+
+    tests = str(Path(__file__).resolve().parent)
+    env = {**os.environ, "MAGFIN_CACHE_DIR": str(cache_on)}
+    seen = []
+    for run in ("first", "second"):
+        out = subprocess.run([sys.executable, "-c", _CACHED_RUN, str(tmp_path / run), run,
+                              tests], capture_output=True, text=True, env=env, check=True)
+        seen.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    assert seen[0] == {"code": 0, "matplotlib": True, "scipy": True}  # it drew its figure
+    assert seen[1] == {"code": 0, "matplotlib": False, "scipy": False}
+    assert _summary(tmp_path / "second")["cache"]["misses"] == []

@@ -30,7 +30,6 @@ from functools import cache, lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.special import itj0y0, j0
 
 from magfin.core.constants import MU_0
 from magfin.core.errors import MagfinError, check_finite
@@ -67,6 +66,8 @@ def radial_mean(winding: Winding, k: FloatArray) -> FloatArray:
 
 
 def _radial_mean(a1: float, a2: float, k: FloatArray) -> FloatArray:
+    from scipy.special import itj0y0, j0  # on first use: a report served from its cache never
+
     def big_f(x: FloatArray) -> FloatArray:
         # F(x) = int_0^x t J1 dt; its series x^3/6 - x^5/80 + x^7/2688 avoids the cancellation of
         # int J0 - x J0 at small x

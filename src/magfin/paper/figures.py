@@ -13,12 +13,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from magfin.design import Design
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure  # only drawn figures are typed; matplotlib loads late
 
 
 @dataclass(frozen=True, eq=False)
