@@ -144,3 +144,12 @@ def test_the_compiled_free_run_is_scipys(name: str, case: str) -> None:
         assert a.t == pytest.approx(b.t, rel=1e-9) and a.x == pytest.approx(b.x, abs=1e-10 * gap)
     if case != "near the separatrix":  # from there a lopsided well spills over its lower side
         assert (fast.contact is not None) == (case == "into contact")
+
+
+@pytest.mark.parametrize("t_eval", [[0.0, 0.2, 0.1], [-0.1, 0.5], [0.0, float("nan")], [],
+                                    [[0.0, 0.1]]])
+def test_output_times_out_of_order_are_refused(model: Model, t_eval: list[float]) -> None:
+    # the compiled free run and scipy's alike need increasing times from 0: one clear error
+    with pytest.raises(MagfinError) as info:
+        simulate(model, 1e-3, 0.0, 1.0, t_eval=t_eval)
+    assert info.value.parameter == "t_eval"

@@ -304,6 +304,9 @@ def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
         te = np.linspace(0.0, t_end, n_samples)
     else:
         te = np.asarray(t_eval, dtype=float)
+        if te.ndim != 1 or te.size == 0 or not np.all(np.isfinite(te)) or te[0] < 0 \
+                or np.any(np.diff(te) < 0):
+            raise MagfinError("t_eval", t_eval, "output times (s) from 0 up, in increasing order")
 
     events: list[Any] = list(contact_events(model, contact_distance))
     saddles: list[tuple[float, int]] = []

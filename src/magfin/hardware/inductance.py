@@ -66,7 +66,7 @@ def radial_mean(winding: Winding, k: FloatArray) -> FloatArray:
 
 
 def _radial_mean(a1: float, a2: float, k: FloatArray) -> FloatArray:
-    from scipy.special import itj0y0, j0  # on first use: a report served from its cache never
+    from scipy.special import itj0y0, j0  # here: a report served from its cache never loads it
 
     def big_f(x: FloatArray) -> FloatArray:
         # F(x) = int_0^x t J1 dt; its series x^3/6 - x^5/80 + x^7/2688 avoids the cancellation of

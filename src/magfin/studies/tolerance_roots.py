@@ -4,10 +4,10 @@ A build's force is F(x) = sum_t s_t f_t(x - x_t) - k x plus the coil's bias
 (:class:`magfin.studies.tolerance_builds.Builds`). Two searches:
 
 * the fast one, for builds whose F''' > 0 on the whole domain, F < 0 at its left end and > 0 at
-  its right (every magnet term attracting: proven for the dipole law when every position's
-  summed constant is > 0, checked on a grid for another law): F'' rises through one zero, so F'
-  has at most two, and F at most three; the center is F's root between F''s zeros when F
-  changes sign there, the saddles its roots outside them;
+  its right (under the dipole law proven: at once when every position's summed constant is > 0,
+  else cell by cell, :func:`third_derivative_positive`; checked on a grid for another law): F''
+  rises through one zero, so F' has at most two, and F at most three; the center is F's root
+  between F''s zeros when F changes sign there, the saddles its roots outside them;
 * the general one, for every other build (repelling magnets, a bias stronger than a magnet, a
   law whose F''' changes sign): the cascade of :mod:`magfin.dynamics.roots` on arrays -- the
   zeros of F''' from a Chebyshev-spaced scan of :data:`SCAN_POINTS` points, then those of F'', F'
