@@ -255,24 +255,41 @@ def test_aot_closed_loop_is_the_jit_one(design: str, name: str, aot_folder: Path
 @pytest.mark.parametrize("design", list(CONTROL_DESIGNS))
 def test_aot_free_run_is_the_jit_one(design: str, aot_folder: Path, tmp_path: Path,
                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    # simulate() without forcing (the law FREE), released near the right saddle (or contact)
+    # the law FREE (simulate()'s free runs), released near the right saddle (or contact),
+    # through both compilations: the same run to the bit; without the module simulate() runs
+    # scipy instead of waiting for the JIT
     from magfin.dynamics.simulate import simulate
+    from magfin.integrate.closed_loop import integrate_closed_loop
+    from magfin.integrate.closed_loop_laws import free_law
 
     model = CONTROL_DESIGNS[design]().model()
     an = analyse(model)
     assert an.center is not None
     right = contact_positions(model, DEFAULT_CONTACT)[1]
     edge = min(an.saddle_right.x, right) if an.saddle_right is not None else right
-    x0 = an.center.x + 0.9 * (edge - an.center.x)
+    y0 = np.array([an.center.x + 0.9 * (edge - an.center.x), 0.0])
+    t = np.linspace(0.0, 1.0, 2001)
+
+    def run() -> Any:
+        return integrate_closed_loop(model, free_law(), y0, 1.0, t_eval=t, rtol=1e-12,
+                                     atol=np.full(2, 1e-16),
+                                     contact=contact_positions(model, DEFAULT_CONTACT))
+
     monkeypatch.setattr(aot, "FOLDER", aot_folder)
     assert aot.closed_loop_kernel() is not None
-    compiled = simulate(model, x0, 0.0, 1.0, detect_escape=False)
+    compiled = run()
+    on_module = simulate(model, float(y0[0]), 0.0, 1.0, t_eval=t, detect_escape=False)
     monkeypatch.setattr(aot, "FOLDER", tmp_path)  # no module there: the JIT kernel
     assert aot.closed_loop_kernel() is None
-    jit = simulate(model, x0, 0.0, 1.0, detect_escape=False)
-    for field in ("t", "x", "v"):
-        np.testing.assert_array_equal(getattr(compiled, field), getattr(jit, field), field)
-    assert compiled.events == jit.events and compiled.nfev == jit.nfev
+    jit = run()
+    np.testing.assert_array_equal(compiled.y, jit.y)
+    assert compiled.nfev == jit.nfev and compiled.status == jit.status
+    # simulate() ran on the module (a contact closes its record with the contact's state)
+    np.testing.assert_array_equal(on_module.x[:compiled.y.shape[1]], compiled.y[0])
+    on_scipy = simulate(model, float(y0[0]), 0.0, 1.0, t_eval=t, detect_escape=False)
+    scipy_run = simulate(model, float(y0[0]), 0.0, 1.0, t_eval=t, detect_escape=False,
+                         forcing=lambda t, x, v: 0.0)
+    np.testing.assert_array_equal(on_scipy.x, scipy_run.x)  # scipy's path, not the JIT's
 
 
 _CONTROL = ("import json, sys\n"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -104,9 +105,26 @@ def _designs() -> dict[str, Model]:
     }
 
 
+@pytest.fixture(scope="module")
+def on_module(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """The closed loop's module compiled ahead of time loaded: the install's, else one built
+    here (a few seconds of gcc), so that the free runs below take the compiled path."""
+    from magfin.integrate import aot
+
+    folder = aot.FOLDER
+    if not aot.module_path().is_file():
+        folder = tmp_path_factory.mktemp("aot")
+        aot.build(folder)
+    mp = pytest.MonkeyPatch()
+    mp.setattr(aot, "FOLDER", folder)
+    assert aot.closed_loop_kernel() is not None
+    yield
+    mp.undo()
+
+
 @pytest.mark.parametrize("name", list(_designs()))
 @pytest.mark.parametrize("case", ["inside", "near the separatrix", "into contact"])
-def test_the_compiled_free_run_is_scipys(name: str, case: str) -> None:
+def test_the_compiled_free_run_is_scipys(name: str, case: str, on_module: None) -> None:
     """A run without forcing goes through the compiled DOP853 (the law FREE); with a forcing
     that is zero it goes through scipy's solve_ivp: the same method, tableau and step control,
     so the two differ by rounding and an occasional different step. At rtol 1e-12 over 2 s

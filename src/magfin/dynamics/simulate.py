@@ -6,9 +6,9 @@ when the fin magnet comes within the contact distance of a fixed magnet, where t
 singular: the result then carries the contact's time and position instead of NaN. Crossing a
 saddle bounding the center's well outward is reported as an escape. A free run (no forcing, no
 escape to watch for) of a power-law model goes through the compiled copy of the same method
-(:mod:`magfin.integrate.closed_loop`, the law ``FREE``: scipy's tableau, step control, dense
-output and contact events), some 50 times faster; the two agree to ~1e-14 m
-(tests/test_simulate.py).
+where the install built it ahead of time (:mod:`magfin.integrate.closed_loop`, the law ``FREE``:
+scipy's tableau, step control, dense output and contact events), some 50 times faster; the two
+agree to ~1e-14 m (tests/test_simulate.py).
 
 :func:`simulate_batch` advances many initial conditions at once with a vectorised fixed-step
 classical Runge-Kutta scheme (4th order); contact freezes a trajectory where it touches. It is the
@@ -350,12 +350,14 @@ def _compiled(model: Model, x0: float, v0: float, t_end: float, t_eval: NDArray[
               rtol: float, atol: float, contact_distance: Contact) -> Any:
     """The free run on the compiled DOP853 (:mod:`magfin.integrate.closed_loop`, the law
     ``FREE``): scipy's method, step sequence, dense output and contact events, in the shape of
-    scipy's result; None for a model it does not integrate (another force law), which scipy
-    runs."""
+    scipy's result. None, and scipy runs it, for a model the kernel does not integrate (another
+    force law) or where the module compiled ahead of time is not loaded (an install without it,
+    a thread other than the main one): one run does not wait for numba's JIT."""
+    from magfin.integrate import aot
     from magfin.integrate.closed_loop import integrate_closed_loop, qualifies
     from magfin.integrate.closed_loop_laws import free_law
 
-    if not qualifies(model):
+    if not qualifies(model) or aot.closed_loop_kernel() is None:
         return None
     return integrate_closed_loop(model, free_law(), np.array([x0, v0]), t_end, t_eval=t_eval,
                                  rtol=rtol, atol=np.full(2, atol),
