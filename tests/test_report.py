@@ -561,3 +561,48 @@ def test_numbers_in_json_are_strict(paper_report: Path) -> None:
     for f in paper_report.glob("*.json"):
         json.loads(f.read_text(), parse_constant=refuse)
     assert np.isfinite(rows_by_key(paper_report, "table1")["k"]["magfin"])
+
+
+def test_a_swallowed_sigterm_ends_the_run_at_the_next_step(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # SIGTERM is noted by its handler and acted on at the next step's progress event (an
+    # exception raised in the handler could land where Python ignores exceptions, an import
+    # lock's callback, and the run went on to the end): nothing is written
+    from magfin.core.progress import ProgressEvent
+    from magfin.paper import report
+
+    steps: list[str] = []
+
+    def fake(design: Any, out: Path, *, force: bool = False, progress: Any = None,
+             cache: bool = True) -> Any:
+        progress(ProgressEvent(0, 3, "first"))
+        steps.append("first")
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.5)  # the handler runs here (an interruption it raised is swallowed)
+        except KeyboardInterrupt:
+            pass
+        progress(ProgressEvent(1, 3, "second"))
+        steps.append("second")
+        out.mkdir()
+        return None
+
+    monkeypatch.setattr(report, "reproduce", fake)
+    out = tmp_path / "results"
+    assert run_cli(["reproduce", "--out", str(out)]) == 130
+    assert steps == ["first"] and not out.exists()
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is put back
+
+
+def test_a_pool_worker_leaves_its_parents_signal_handlers() -> None:
+    # a forked worker inherited the parent's SIGTERM handler (raise KeyboardInterrupt): the
+    # pool's terminate then raised in the middle of a task instead of ending the process
+    code = ("import signal\n"
+            "signal.signal(signal.SIGTERM, lambda s, f: None)\n"
+            "from magfin.core.workers import die_with_parent\n"
+            "die_with_parent()\n"
+            "print(signal.getsignal(signal.SIGTERM) is signal.SIG_DFL,"
+            " signal.getsignal(signal.SIGINT) is signal.SIG_IGN)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.split() == ["True", "True"]

@@ -94,10 +94,13 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
     stopped: list[int] = []
 
     def terminate(signum: int, frame: object) -> None:
+        # noted, and acted on at the next step (the progress event below): an exception raised
+        # here lands wherever the main thread is, inside a C extension's import, a callback
+        # whose exceptions Python ignores or a library's clean-up, and was seen to be swallowed
+        # (the run went on) or to end the process uncleanly
         stopped.append(signum)
-        raise KeyboardInterrupt
 
-    # SIGTERM ends the run like Ctrl-C, so the temporary folder is removed too.
+    # SIGTERM ends the run like Ctrl-C, at the next step, so the temporary folder is removed too.
     previous = signal.signal(signal.SIGTERM, terminate)
     err = Console(stderr=True)
     try:
@@ -108,6 +111,8 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
             task = bar.add_task("magfin reproduce", total=None)
 
             def step(event: ProgressEvent) -> None:
+                if stopped:
+                    raise KeyboardInterrupt
                 i, n, label = event.done, event.total, event.label
                 bar.update(task, description=f"[{i + 1}/{n}] {label}", completed=i, total=n,
                            refresh=True)
@@ -117,13 +122,15 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
             result = run_reproduce(design, out_dir, force=force, progress=step,
                                    cache=not no_cache)
     except Exception:
-        # a SIGTERM that lands inside a C extension's import comes back as that module's
-        # ImportError ("initialization failed"): it is still the interruption, exit status 130
+        # an error once a SIGTERM came (a library interrupted by the signal itself) is still
+        # the interruption: exit status 130
         if stopped:
             raise KeyboardInterrupt from None
         raise
     finally:
         signal.signal(signal.SIGTERM, previous)
+    if stopped:  # asked to stop after the last step: the report is whole, but the run was ended
+        raise KeyboardInterrupt
     con = Console(soft_wrap=True)  # paths must stay whole for copying
     con.print(f"magfin reproduce: design '{design.name}' -> {result.out} "
               f"({result.seconds:.1f} s)")

@@ -27,3 +27,7 @@ def die_with_parent(parent: int | None = None) -> None:
             pass
     if parent is not None and os.getppid() != parent:
         os._exit(1)
+    # a forked worker inherits its parent's Python handlers: SIGTERM (the pool's terminate) ends
+    # it at once, and a Ctrl-C at the terminal is the parent's to act on (it stops the pool)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
