@@ -606,3 +606,32 @@ def test_a_pool_worker_leaves_its_parents_signal_handlers() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.split() == ["True", "True"]
+
+
+def test_a_forked_child_ends_on_sigterm_before_it_sets_its_handlers(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # a worker forked while the command's SIGTERM handler is installed inherits it; until the
+    # pool's initializer replaces it, a SIGTERM (the pool's terminate) must end the child, not
+    # be noted for a run the child does not have (the parent then waited for it for ever)
+    from magfin.paper import report
+
+    statuses: list[int] = []
+
+    def fake(design: Any, out: Path, *, force: bool = False, progress: Any = None,
+             cache: bool = True) -> Any:
+        pid = os.fork()
+        if pid == 0:  # the child: sleeps in Python, its handler the inherited one
+            try:
+                time.sleep(30)
+            finally:
+                os._exit(0)
+        time.sleep(0.3)
+        os.kill(pid, signal.SIGTERM)
+        _, status = os.waitpid(pid, 0)
+        statuses.append(status)
+        raise KeyboardInterrupt  # end the command here (nothing to report)
+
+    monkeypatch.setattr(report, "reproduce", fake)
+    assert run_cli(["reproduce", "--out", str(tmp_path / "results")]) == 130
+    assert len(statuses) == 1 and os.WIFSIGNALED(statuses[0])
+    assert os.WTERMSIG(statuses[0]) == signal.SIGTERM

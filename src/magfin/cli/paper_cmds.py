@@ -80,6 +80,7 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
     Writes fig1..fig6 (PNG, SVG), the tables (CSV, JSON), report.md and a self-contained
     report.html into OUT, all at once at the end.
     """
+    import os
     import signal
 
     from rich.console import Console
@@ -92,8 +93,13 @@ def reproduce(design_file: Path | None, out_dir: Path, force: bool, no_cache: bo
     check_report_target(out_dir, force=force)
 
     stopped: list[int] = []
+    owner = os.getpid()
 
     def terminate(signum: int, frame: object) -> None:
+        if os.getpid() != owner:  # a forked worker before it set its own handlers: it ends
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
         # noted, and acted on at the next step (the progress event below): an exception raised
         # here lands wherever the main thread is, inside a C extension's import, a callback
         # whose exceptions Python ignores or a library's clean-up, and was seen to be swallowed
