@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 from hypothesis import settings
@@ -92,3 +93,25 @@ def cheap_report(monkeypatch: pytest.MonkeyPatch, figures: int = 1) -> None:
     monkeypatch.setattr(tolerance_section, "tolerance_section", empty)
     monkeypatch.setattr(firmware_section, "firmware_section", empty)
 
+
+@pytest.fixture(scope="session")
+def aot_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A folder holding a module of the current stamp (:mod:`magfin.integrate.aot`): the
+    install's (``make``'s set-up step builds it), else one built here (a few seconds of gcc,
+    once a session)."""
+    from magfin.integrate import aot
+
+    if aot.module_path().is_file():
+        return aot.FOLDER
+    folder = tmp_path_factory.mktemp("aot")
+    aot.build(folder)
+    return folder
+
+
+@pytest.fixture()
+def on_module(aot_folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """That module loaded: the runs that can take the compiled path take it."""
+    from magfin.integrate import aot
+
+    monkeypatch.setattr(aot, "FOLDER", aot_folder)
+    assert aot.closed_loop_kernel() is not None

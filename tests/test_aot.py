@@ -39,17 +39,6 @@ from magfin.physics.model import Model
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-@pytest.fixture(scope="module")
-def aot_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A folder holding a module of the current stamp: the install's (``make``'s set-up step
-    builds it), else one built here (a few seconds of gcc, once for this file)."""
-    if aot.module_path().is_file():
-        return aot.FOLDER
-    folder = tmp_path_factory.mktemp("aot")
-    aot.build(folder)
-    return folder
-
-
 @pytest.fixture()
 def calls(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Counts the runs on the compiled module (each call of aot.call_serial)."""

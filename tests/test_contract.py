@@ -94,6 +94,31 @@ def test_simulate_is_rhs(models: dict[str, Model], name: str) -> None:
 
 
 @pytest.mark.parametrize("name", ["drag+damping+bias", "exact law+drag", "three magnets"])
+def test_a_free_run_is_rhs(models: dict[str, Model], name: str, on_module: None,
+                           monkeypatch: pytest.MonkeyPatch) -> None:
+    # simulate() without an escape watch: the power-law models run on the compiled closed loop
+    # (the law FREE), the exact law on scipy; each against rhs with every term on
+    from magfin.integrate import closed_loop
+
+    compiled: list[int] = []
+    original = closed_loop.integrate_closed_loop
+
+    def spy(*args: Any, **kwargs: Any) -> Any:
+        compiled.append(1)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(closed_loop, "integrate_closed_loop", spy)
+    m = models[name]
+    for x0 in X0:
+        tr = simulate(m, x0, 0.0, T_END, detect_escape=False)
+        ref = _reference(m, [x0, 0.0], T_END)
+        # as test_simulate_is_rhs: 1e-10 m is 100x the tolerance on 2 mm
+        assert tr.x[-1] == pytest.approx(ref[0], abs=1e-10)
+        assert tr.v[-1] == pytest.approx(ref[1], abs=1e-10 * math.sqrt(m.k))
+    assert len(compiled) == (0 if name == "exact law+drag" else len(X0))
+
+
+@pytest.mark.parametrize("name", ["drag+damping+bias", "exact law+drag", "three magnets"])
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
 def test_batch_kernel_is_rhs(models: dict[str, Model], name: str, backend: str) -> None:
     m = models[name]

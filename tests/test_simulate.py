@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -103,23 +102,6 @@ def _designs() -> dict[str, Model]:
                                                    bias=2e-10).model(),
         "four magnets, two repelling": paper.replace(magnets=paper.magnets + outer).model(),
     }
-
-
-@pytest.fixture(scope="module")
-def on_module(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
-    """The closed loop's module compiled ahead of time loaded: the install's, else one built
-    here (a few seconds of gcc), so that the free runs below take the compiled path."""
-    from magfin.integrate import aot
-
-    folder = aot.FOLDER
-    if not aot.module_path().is_file():
-        folder = tmp_path_factory.mktemp("aot")
-        aot.build(folder)
-    mp = pytest.MonkeyPatch()
-    mp.setattr(aot, "FOLDER", folder)
-    assert aot.closed_loop_kernel() is not None
-    yield
-    mp.undo()
 
 
 @pytest.mark.parametrize("name", list(_designs()))

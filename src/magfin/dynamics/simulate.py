@@ -322,11 +322,12 @@ def simulate(model: Model, x0: float, v0: float = 0.0, t_end: float = 1.0, *,
         crossed.direction = 1  # type: ignore[attr-defined]
         events.append(crossed)
 
-    sol = _compiled(model, x0, v0, t_end, te[te <= t_end], rtol, atol, contact_distance) \
+    te = te[te <= t_end]
+    sol = _compiled(model, x0, v0, t_end, te, rtol, atol, contact_distance) \
         if forcing is None and not saddles else None
     if sol is None:
-        sol = integrate(scalar_rhs(model, forcing), [x0, v0], t_end, t_eval=te[te <= t_end],
-                        rtol=rtol, atol=atol, events=events)
+        sol = integrate(scalar_rhs(model, forcing), [x0, v0], t_end, t_eval=te, rtol=rtol,
+                        atol=atol, events=events)
     found: list[Event] = []
     end_state: NDArray[np.float64] | None = None
     for i, (tev, yev) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):

@@ -243,12 +243,14 @@ def third_derivative_positive(b: Builds, rows: NDArray[np.intp]) -> NDArray[np.b
         True where the bound proves F''' > 0 on the whole domain.
     """
     n = b.nominal
+    laws = [w for w in n.laws if isinstance(w, PowerLaw)]
+    if len(laws) != len(n.laws) or b.banks:  # another law's third derivative is not this form
+        return np.zeros(rows.size, dtype=bool)
     lo, hi = b.domain(rows)
     s = (np.cos(np.linspace(np.pi, 0.0, PROOF_CELLS + 1)) + 1) / 2
     nodes = lo[:, None] + (hi - lo)[:, None] * s[None, :]
     nodes[:, 0], nodes[:, -1] = lo, hi
-    terms = [(b.scale[rows, t] * float(w.c), b.pos[rows, t], float(w.alpha))
-             for t, w in enumerate(n.laws) if isinstance(w, PowerLaw)]
+    terms = [(b.scale[rows, t] * w.c, b.pos[rows, t], w.alpha) for t, w in enumerate(laws)]
     if n.bias != 0:  # -b at the left magnet, +b at the right (Builds.deriv)
         bias = np.full(rows.size, n.bias)
         terms += [(-bias, b.pos[rows, n.left], n.alpha), (bias, b.pos[rows, n.right], n.alpha)]
