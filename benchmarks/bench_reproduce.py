@@ -85,6 +85,15 @@ def main() -> None:
     parser.add_argument("--against", metavar="SRC", help="another checkout's src folder")
     parser.add_argument("--design", metavar="FILE", help="a design TOML (default: the paper's)")
     args = parser.parse_args()
+    if args.design is not None:  # a design the command refuses: its one line, before any run
+        from magfin.core.errors import MagfinError
+        from magfin.design.files import load_design
+
+        try:
+            load_design(args.design, option="--design")
+        except MagfinError as exc:
+            print(f"bench_reproduce: error: {exc}", file=sys.stderr)
+            sys.exit(2)
     if args.against is not None:
         against(args.repeats or 3, args.against, args.design)
         return
